@@ -153,7 +153,8 @@ def test_audit_quick_writes_its_table_report_and_figures(tmp_path, capsys):
     out = tmp_path / "audit"
     assert main(["audit", "--quick", "--out", str(out)]) == 0
     df = pd.read_csv(out / "optimality.csv")
-    assert list(df.columns) == ["a", "cost", "controller", "J", "J_opt", "ratio"]
+    assert list(df.columns)[:6] == ["a", "cost", "controller", "J", "J_opt", "ratio"]
     assert (df["ratio"] >= 1.0 - 1e-9).all()  # no controller beats the optimum
     assert (out / "report.md").exists() and list(out.glob("optimal_*.png"))
+    assert (out / "preview.csv").exists() and list(out.glob("preview_*.png"))
     assert "J/J_opt" in capsys.readouterr().out

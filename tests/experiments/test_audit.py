@@ -48,12 +48,34 @@ def study() -> AuditStudy:
     return result
 
 
+COLUMNS = ["a", "cost", "controller", "J", "J_opt", "ratio", "J_inf", "J_opt_inf", "ratio_inf"]
+
+
 def test_optimum_is_below_every_controller(study: AuditStudy) -> None:
     opt = study.optimality
-    assert list(opt.columns) == ["a", "cost", "controller", "J", "J_opt", "ratio"]
-    assert len(opt) == len(study.config.bump_a) * 2 * 3
+    assert list(opt.columns) == COLUMNS
+    # passive, cw and sdw under both costs; each cost's sampled and preview variants
+    assert len(opt) == len(study.config.bump_a) * 2 * (3 + 2)
     assert (opt["J_opt"] <= opt["J"] * (1 + 1e-9)).all(), opt
+    assert (opt["J_opt_inf"] <= opt["J_inf"] * (1 + 1e-9)).all(), opt
+    assert (opt["J_inf"] > opt["J"]).all()  # the tail x'Px of a moving car is positive
     np.testing.assert_allclose(opt["ratio"], opt["J"] / opt["J_opt"], rtol=1e-15)
+
+
+def test_preview_rows(study: AuditStudy) -> None:
+    """Every (cost, design, preview) run, none below the optimum with or without the tail."""
+    pv = study.preview
+    cfg = study.config
+    assert pv is not None and len(pv) == len(cfg.costs) * 2 * len(cfg.preview_times)
+    assert (pv["ratio"] >= 1.0 - 1e-9).all() and (pv["ratio_inf"] >= 1.0 - 1e-9).all(), pv
+    # the -preview controller of the optimality table is the table's sampled run at
+    # config.preview when that length is in the table
+    opt = study.optimality.set_index(["cost", "controller"])
+    for cost in cfg.costs:
+        row = pv[(pv["cost"] == cost) & (pv["design"] == "sampled")
+                 & np.isclose(pv["preview_s"], cfg.preview)]  # fmt: skip
+        if len(row):
+            assert float(row["J"].iloc[0]) == pytest.approx(opt.loc[(cost, f"{cost}-preview"), "J"])
 
 
 def test_optimum_is_reproducible_across_starting_guesses(study: AuditStudy) -> None:
@@ -91,14 +113,17 @@ def test_regulation_rows(study: AuditStudy) -> None:
 
 
 def test_write_audit(study: AuditStudy, tmp_path: Path) -> None:
-    from nlqr.plotting import plot_audit_figures
+    from nlqr.plotting import plot_audit_figures, plot_preview_figure
 
-    paths = write_audit(study, tmp_path, plot_audit_figures(study, tmp_path))
+    figures = plot_audit_figures(study, tmp_path)
+    preview = plot_preview_figure(study, tmp_path)
+    assert preview is not None
+    paths = write_audit(study, tmp_path, [*figures, preview])
     names = {p.name for p in paths}
-    assert {"optimality.csv", "report.md", "cost_cross_check.csv"} <= names
-    assert sum(n.endswith(".png") for n in names) == len(study.optimal)
+    assert {"optimality.csv", "report.md", "cost_cross_check.csv", "preview.csv"} <= names
+    assert sum(n.endswith(".png") for n in names) == len(study.optimal) + 1
     back = pd.read_csv(tmp_path / "optimality.csv")
-    assert list(back.columns) == ["a", "cost", "controller", "J", "J_opt", "ratio"]
+    assert list(back.columns) == COLUMNS
     text = (tmp_path / "report.md").read_text()
     assert "pointwise" in text and "J_opt" in text and "FAIL" not in text
 

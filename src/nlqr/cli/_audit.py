@@ -29,7 +29,7 @@ __all__ = ["audit_command"]
 def audit_command(out: Path, quick: bool) -> None:
     """Audit every controller's cost against the optimum (CasADi + IPOPT) of the same problem."""
     from ..experiments.audit import AuditConfig, count_tasks, quick_config, run_audit, write_audit
-    from ..plotting import plot_audit_figures, plot_constrained_figure
+    from ..plotting import plot_audit_figures, plot_constrained_figure, plot_preview_figure
 
     config = quick_config() if quick else AuditConfig()
     out = writable_dir(out)
@@ -43,13 +43,16 @@ def audit_command(out: Path, quick: bool) -> None:
         study = run_audit(config, on_task=step)
     out.mkdir(parents=True, exist_ok=True)
     figures = plot_audit_figures(study, out)
-    extra = plot_constrained_figure(study, out)
-    if extra is not None:
-        figures.append(extra)
+    for extra in (plot_constrained_figure(study, out), plot_preview_figure(study, out)):
+        if extra is not None:
+            figures.append(extra)
     paths = write_audit(study, out, figures)
     for p in paths:
         click.echo(str(p.resolve()))
     opt = study.optimality
     for row in opt.itertuples():
-        click.echo(f"  a={row.a:g} {row.cost} cost, {row.controller}: J/J_opt = {row.ratio:.3f}")
+        click.echo(
+            f"  a={row.a:g} {row.cost} cost, {row.controller}: J/J_opt = {row.ratio:.3f}"
+            + ("" if row.ratio_inf != row.ratio_inf else f", with the tail {row.ratio_inf:.3f}")
+        )
     click.echo(f"done in {time.perf_counter() - start:.1f} s")

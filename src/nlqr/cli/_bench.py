@@ -117,7 +117,7 @@ def bench_command(
     )
     echo(
         f"CW step p50 with the sampled-data design: {out['sampled_step_us_p50']:.1f} us; "
-        f"with {out['preview_s'] * 1e3:.0f} ms of road preview: "
+        f"with it and {out['preview_s'] * 1e3:.0f} ms of road preview: "
         f"{out['preview_step_us_p50']:.1f} us"
     )
     echo(

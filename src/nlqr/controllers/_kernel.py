@@ -25,6 +25,7 @@ __all__ = [
     "extrapolate_guess",
     "make_preview_workspace",
     "preview_feedforward",
+    "preview_feedforward_sampled",
     "sdre_solve",
     "sdre_solve_sampled",
 ]
@@ -102,27 +103,59 @@ def sdre_solve_sampled(a, b, q, nm, r, period, tol, max_iter, res_tol, warm, dws
 
 
 class PreviewWorkspace(NamedTuple):
-    """Work arrays of :func:`preview_feedforward` for n states, m inputs, q disturbances."""
+    """Work arrays of the preview feed-forwards for n states, m inputs, q disturbances."""
 
-    acl_t: np.ndarray  # (n, n) (A - BK)' T, then balanced
-    phi_t: np.ndarray  # (n, n) exp((A - BK)' T)
-    e6: np.ndarray  # (6, n, n) the exponential's scratch
-    piv: np.ndarray  # (n,) int64
+    acl_t: np.ndarray  # (n, n) (A - BK)' T, then balanced (continuous)
+    phi_t: np.ndarray  # (n, n) the adjoint's one-sample transition, transposed
+    e6: np.ndarray  # (6, n, n) scratch of exp((A - BK)' T)
+    epiv: np.ndarray  # (n,) int64
     col: np.ndarray  # (2n,)
-    pe: np.ndarray  # (n, q) P E
+    lu: np.ndarray  # (n, n) the tail's matrix, LU-factored
+    piv: np.ndarray  # (n,) int64
+    pe: np.ndarray  # (n, q) P E (continuous)
     g: np.ndarray  # (n,) the adjoint sum
     g2: np.ndarray  # (n,)
     rinv: np.ndarray  # (m, m)
     low: np.ndarray  # (m, m)
+    s: np.ndarray  # (m, m) R (continuous); Rd + Gamma' P Gamma (sampled)
+    a_aug: np.ndarray  # (n + 2q, n + 2q) the model with the road's height and slope
+    b_aug: np.ndarray  # (n + 2q, m)
+    q_aug: np.ndarray  # (n + 2q, n + 2q)
+    n_aug: np.ndarray  # (n + 2q, m)
+    aws: _dare.DareWorkspace  # its Van Loan discretization
+    pg: np.ndarray  # (n, 2q) P G (sampled)
+    c: np.ndarray  # (n, 2q) M - K'L (sampled)
+    zeta: np.ndarray  # (2q,) the road's height and slope over one hold
+    zeta2: np.ndarray  # (2q,) the next hold's
 
 
 @nb.njit(cache=True, nogil=True)
 def make_preview_workspace(n: int, m: int, q: int) -> PreviewWorkspace:  # pragma: no cover
     z = np.zeros
+    na = n + 2 * q
     return PreviewWorkspace(
-        z((n, n)), z((n, n)), z((6, n, n)), z(n, dtype=np.int64), z(2 * n), z((n, q)), z(n),
-        z(n), z((m, m)), z((m, m)),
+        z((n, n)), z((n, n)), z((6, n, n)), z(n, dtype=np.int64), z(2 * n), z((n, n)),
+        z(n, dtype=np.int64), z((n, q)), z(n), z(n), z((m, m)), z((m, m)), z((m, m)),
+        z((na, na)), z((na, m)), z((na, na)), z((na, m)), _dare.make_dare_workspace(na, m),
+        z((n, 2 * q)), z((n, 2 * q)), z(2 * q), z(2 * q),
     )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _apply_adjoint(b, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """u <- u - S^-1 B' g; False when S is not positive definite."""
+    n, m = b.shape
+    if not _dense.cholesky_inverse(pws.s, pws.low, pws.rinv):
+        return False
+    for i in range(m):
+        acc = 0.0
+        for jj in range(m):
+            bg = 0.0
+            for s in range(n):
+                bg += b[s, jj] * pws.g[s]
+            acc += pws.rinv[i, jj] * bg
+        u[i] -= acc
+    return True
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -130,54 +163,189 @@ def preview_feedforward(a, b, r, p, k, e, w_prev, start, steps, period, pws, u):
     r"""Subtract the LQ preview feed-forward of the disturbance from ``u`` (m,).
 
     For x' = Ax + Bu + Ew with the disturbance known over the next ``steps`` samples of
-    ``period`` s, the optimal control is u = -Kx - R^-1 B' g with the adjoint
+    ``period`` s and held at its last previewed value beyond them, the optimal
+    continuous-time control is u = -Kx - R^-1 B' g with the adjoint
 
     .. math::
 
-        g(t) = \int_0^{T_p} e^{(A - BK)'s} P E w(t + s) \, ds
+        g(t) = \int_0^{T_p} e^{A_{cl}'s} P E w(t + s) \, ds
+             + e^{A_{cl}'T_p} (-A_{cl}')^{-1} P E w(t + T_p),
+        \quad A_{cl} = A - BK
 
-    (the infinite-horizon LQ regulator with a known disturbance, truncated to the
-    preview window; e.g. A. Hac, "Optimal linear preview control of active vehicle
-    suspension", Vehicle System Dynamics 21(1), 1992, doi:10.1080/00423119208969002).
-    The integral is the trapezoid rule on the sample grid, summed by Horner's scheme
-    with exp((A - BK)'T), from the frozen A(x), B(x), P(x) of this sample.
+    (the infinite-horizon LQ regulator with a known disturbance; e.g. A. Hac, "Optimal
+    linear preview control of active vehicle suspension", Vehicle System Dynamics
+    21(1), 1992, doi:10.1080/00423119208969002). The integral is the trapezoid rule on
+    the sample grid, summed by Horner's scheme with exp(A_cl' T), from the frozen
+    A(x), B(x), P(x) of this sample. ``steps = 0`` is the current disturbance, held.
     ``w_prev[start + j]`` (q,) is the previewed disturbance j samples ahead. Returns
     False when a factorization fails (then ``u`` is unchanged).
     """
     n, m = b.shape
     q = e.shape[1]
+    lu, acl_t = pws.lu, pws.acl_t
     for i in range(n):
         for j in range(n):
             acc = a[j, i]
             for jj in range(m):
                 acc -= b[j, jj] * k[jj, i]
-            pws.acl_t[i, j] = acc * period
-    if not _dare.expm_into(pws.acl_t, pws.phi_t, pws.e6, pws.piv, pws.col):
+            lu[i, j] = -acc
+            acl_t[i, j] = acc * period
+    if not _dense.lu_factor(lu, pws.piv)[0]:
+        return False
+    if steps > 0 and not _dare.expm_into(acl_t, pws.phi_t, pws.e6, pws.epiv, pws.col):
         return False
     _dense.matmul(p, e, pws.pe)
     g, g2 = pws.g, pws.g2
-    for i in range(n):
-        g[i] = 0.0
+    last = start + steps
+    for i in range(n):  # the tail: the road held at its last previewed value
+        acc = 0.0
+        for jj in range(q):
+            acc += pws.pe[i, jj] * w_prev[last, jj]
+        g[i] = acc
+    _dense.lu_solve(lu, pws.piv, g)
     for j in range(steps, -1, -1):
-        c = 0.5 * period if (j == 0 or j == steps) else period
+        c = 0.0 if steps == 0 else (0.5 * period if (j == 0 or j == steps) else period)
         for i in range(n):
-            acc = 0.0
+            acc = g[i]
             if j < steps:
+                acc = 0.0
                 for jj in range(n):
                     acc += pws.phi_t[i, jj] * g[jj]
             for jj in range(q):
                 acc += c * pws.pe[i, jj] * w_prev[start + j, jj]
             g2[i] = acc
         g[:] = g2
-    if not _dense.cholesky_inverse(r, pws.low, pws.rinv):
+    pws.s[:, :] = r
+    return _apply_adjoint(b, pws, u)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _road_over_hold(w_prev, j, last, period, zeta):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """zeta <- (w_j, (w_{j+1} - w_j) / h): the road's height and slope over hold j;
+    from ``last`` on, the last previewed height, held (slope 0)."""
+    q = w_prev.shape[1]
+    for i in range(q):
+        if j < last:
+            zeta[i] = w_prev[j, i]
+            zeta[q + i] = (w_prev[j + 1, i] - w_prev[j, i]) / period
+        else:
+            zeta[i] = w_prev[last, i]
+            zeta[q + i] = 0.0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def preview_feedforward_sampled(a, b, q, nm, r, e, p, k, w_prev, start, steps, period, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+    r"""The exact discrete-time preview feed-forward of the sampled-data design, into ``u``.
+
+    The road is modelled over each hold as linear between the previewed samples,
+    w(t_j + s) = w_j + s omega_j, omega_j = (w_{j+1} - w_j) / h, and held at its last
+    previewed value beyond them. The frozen model is augmented with zeta = (w, omega):
+    x' = Ax + Bu + Ew, w' = omega, omega' = 0, and discretized with the cost for the
+    zero-order hold by the same Van Loan routine as the design
+    (:func:`nlqr.riccati._dare.van_loan`). That gives the exact one-hold model and cost
+
+    .. math::
+
+        x_{j+1} = \Phi x_j + \Gamma u_j + G \zeta_j, \quad
+        \ell_j = [x; u]' \begin{bmatrix} Q_d & N_d \\ N_d' & R_d \end{bmatrix} [x; u]
+               + 2 x' M \zeta_j + 2 u' L \zeta_j + \dots
+
+    The cross terms M and L are the road's effect on the cost within the hold. Without
+    them, the design would take the tyre force as -k2 y2 instead of k2 (d - y2) for the
+    whole hold. Dynamic programming on x'Px + 2 g'x, with the DARE solution P and gain K
+    of this sample, then gives
+
+    .. math::
+
+        u_k = -K x_k - S^{-1} (\Gamma' h_0 + L \zeta_0), \quad
+        S = R_d + \Gamma' P \Gamma,
+
+        h_j = P G \zeta_j + \Phi_{cl}' h_{j+1} + (M - K'L) \zeta_{j+1}, \quad
+        \Phi_{cl} = \Phi - \Gamma K.
+
+    It is summed backwards from the held tail h_N = (I - Phi_cl')^-1 (PG + M - K'L)
+    zeta_N (C. F. Van Loan, "Computing integrals involving the matrix exponential",
+    IEEE TAC 23(3), 1978, doi:10.1109/TAC.1978.1101743, for the discretization). It is
+    the optimum of the frozen linear problem for the held control, the road linear
+    between samples, and a cost that does not depend on the road directly. ``steps = 0``
+    is the current road, held. Returns False when a factorization fails (then ``u`` is
+    unchanged).
+    """
+    n, m = b.shape
+    nq = e.shape[1]
+    aa, ba, qa, na_ = pws.a_aug, pws.b_aug, pws.q_aug, pws.n_aug
+    for i in range(n):
+        for j in range(n):
+            aa[i, j] = a[i, j]
+            qa[i, j] = q[i, j]
+        for j in range(nq):
+            aa[i, n + j] = e[i, j]
+        for j in range(m):
+            ba[i, j] = b[i, j]
+            na_[i, j] = nm[i, j]
+    for j in range(nq):
+        aa[n + j, n + nq + j] = 1.0
+    aws = pws.aws
+    if not _dare.van_loan(aa, ba, qa, na_, r, period, aws):
+        return False
+    gam = aws.gam  # rows n: are zero
+    for i in range(n):  # phi_t = Phi_cl', lu = I - Phi_cl'
+        for j in range(n):
+            acc = aws.phi[j, i]
+            for jj in range(m):
+                acc -= gam[j, jj] * k[jj, i]
+            pws.phi_t[i, j] = acc
+            pws.lu[i, j] = (1.0 if i == j else 0.0) - acc
+    if not _dense.lu_factor(pws.lu, pws.piv)[0]:
+        return False
+    for i in range(n):  # pg = P G, c = M - K'L with G, M, L blocks of the discretization
+        for jj in range(2 * nq):
+            acc = 0.0
+            for t in range(n):
+                acc += p[i, t] * aws.phi[t, n + jj]
+            pws.pg[i, jj] = acc
+            acc = aws.qd[i, n + jj]
+            for t in range(m):
+                acc -= k[t, i] * aws.nd[n + jj, t]
+            pws.c[i, jj] = acc
+    g, g2, zeta, zeta2 = pws.g, pws.g2, pws.zeta, pws.zeta2
+    last = start + steps
+    _road_over_hold(w_prev, last, last, period, zeta)
+    for i in range(n):
+        acc = 0.0
+        for jj in range(2 * nq):
+            acc += (pws.pg[i, jj] + pws.c[i, jj]) * zeta[jj]
+        g[i] = acc
+    _dense.lu_solve(pws.lu, pws.piv, g)
+    for j in range(last - 1, start - 1, -1):
+        zeta2[:] = zeta  # the road of hold j + 1
+        _road_over_hold(w_prev, j, last, period, zeta)
+        for i in range(n):
+            acc = 0.0
+            for t in range(n):
+                acc += pws.phi_t[i, t] * g[t]
+            for jj in range(2 * nq):
+                acc += pws.pg[i, jj] * zeta[jj] + pws.c[i, jj] * zeta2[jj]
+            g2[i] = acc
+        g[:] = g2
+    for i in range(m):  # S = Rd + Gamma' P Gamma, then u -= S^-1 (Gamma' h_0 + L zeta_0)
+        for j in range(m):
+            acc = aws.rd[i, j]
+            for t in range(n):
+                for v in range(n):
+                    acc += gam[t, i] * p[t, v] * gam[v, j]
+            pws.s[i, j] = acc
+    if not _dense.cholesky_inverse(pws.s, pws.low, pws.rinv):
         return False
     for i in range(m):
         acc = 0.0
         for jj in range(m):
-            bg = 0.0
-            for s in range(n):
-                bg += b[s, jj] * g[s]
-            acc += pws.rinv[i, jj] * bg
+            v = 0.0
+            for t in range(n):
+                v += gam[t, jj] * g[t]
+            for t in range(2 * nq):
+                v += aws.nd[n + t, jj] * zeta[t]
+            acc += pws.rinv[i, jj] * v
         u[i] -= acc
     return True
 

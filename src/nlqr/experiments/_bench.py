@@ -39,8 +39,8 @@ from ..simulation._loop import loop_for
 
 __all__ = ["BenchSettings", "bench_stages", "machine_description", "run_bench"]
 
-PREVIEW_S = 0.15
-"""Road preview of the timed preview run, s (issue 12 asks 100-200 ms)."""
+PREVIEW_S = 0.2
+"""Road preview of the timed preview run (sampled-data design), s (issue 12 asks 100-200 ms)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -209,7 +209,7 @@ def run_bench(
     cw = cw_cost(car)
     for key, options in (
         ("sampled", {"design": "sampled"}),
-        ("preview", {"preview": PREVIEW_S}),
+        ("preview", {"design": "sampled", "preview": PREVIEW_S}),
     ):
         step_runs = []
         for _ in range(s.repeats):

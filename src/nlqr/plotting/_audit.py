@@ -17,14 +17,22 @@ from ..plants import RATTLESPACE_LIMIT
 if TYPE_CHECKING:
     from ..experiments.audit._study import AuditStudy, OptimalTrajectory
 
-__all__ = ["plot_audit_figures", "plot_constrained_figure"]
+__all__ = ["plot_audit_figures", "plot_constrained_figure", "plot_preview_figure"]
 
 _STYLE: dict[str, dict[str, Any]] = {
     "passive": {"linestyle": "--", "color": "0.45", "linewidth": 1.0},
     "cw": {"linestyle": ":", "color": "tab:blue", "linewidth": 1.8},
     "sdw": {"linestyle": "-", "color": "tab:red", "linewidth": 1.0},
+    "cw-sampled": {"linestyle": "-.", "color": "tab:cyan", "linewidth": 1.0},
+    "sdw-sampled": {"linestyle": "-.", "color": "tab:orange", "linewidth": 1.0},
+    "cw-preview": {"linestyle": "-", "color": "tab:green", "linewidth": 1.2},
+    "sdw-preview": {"linestyle": "-", "color": "tab:purple", "linewidth": 1.2},
 }
-_LABEL = {"passive": "passive", "cw": "CW SDRE", "sdw": "SDW SDRE"}
+_LABEL = {
+    "passive": "passive", "cw": "CW SDRE", "sdw": "SDW SDRE", "cw-sampled": "CW sampled-data",
+    "sdw-sampled": "SDW sampled-data", "cw-preview": "CW sampled-data + preview",
+    "sdw-preview": "SDW sampled-data + preview",
+}  # fmt: skip
 _PANELS = (
     ("body_acceleration", "body accel. $\\ddot y_1$ (m/s$^2$)", 1.0),
     ("rattlespace", "rattlespace $y_1 - y_2$ (mm)", 1e3),
@@ -35,7 +43,7 @@ _PANELS = (
 def _acc_limits(study: AuditStudy, a: float, opt: OptimalTrajectory) -> tuple[float, float]:
     """Body-acceleration axis limits from the active controllers and the optimum."""
     curves = [opt.outputs["body_acceleration"]]
-    curves += [study.runs[(a, n)].outputs["body_acceleration"] for n in study.config.controllers
+    curves += [study.runs[(a, n)].outputs["body_acceleration"] for n in opt.controller_cost
                if n != "passive"]  # fmt: skip
     lo = min(float(np.min(c)) for c in curves)
     hi = max(float(np.max(c)) for c in curves)
@@ -72,7 +80,7 @@ def plot_audit_figures(study: AuditStudy, out_dir: Path, *, t_max: float = 1.0) 
         fig = Figure(figsize=(7.5, 8.6), layout="constrained")
         axes = fig.subplots(4, 1, sharex=True)
         for ax, (key, label, scale) in zip(axes[:-1], _PANELS, strict=True):
-            for name in study.config.controllers:
+            for name in opt.controller_cost:
                 res = study.runs[(a, name)]
                 y = res.u[:, 0] if key == "force" else res.outputs[key]
                 ratio = table.get((a, cost_name, name), np.nan)
@@ -93,8 +101,7 @@ def plot_audit_figures(study: AuditStudy, out_dir: Path, *, t_max: float = 1.0) 
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
         ax = axes[-1]
-        for name in study.config.controllers:
-            tj = opt.controller_cost[name]
+        for name, tj in opt.controller_cost.items():
             ax.plot(tj[:, 0], tj[:, 1] / opt.J, **_STYLE[name])
         ax.plot(opt.t_hold, opt.cost / opt.J, color="k", linewidth=1.3)
         ax.axhline(1.0, color="0.6", linewidth=0.6)
@@ -161,5 +168,48 @@ def plot_constrained_figure(study: AuditStudy, out_dir: Path, *, t_max: float = 
         fontsize=10,
     )
     path = out_dir / f"constrained_a{a:g}.png"
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def plot_preview_figure(study: AuditStudy, out_dir: Path) -> Path | None:
+    """J / J_opt against the preview length, per cost and design, and the SDW travel (PNG).
+
+    Returns
+    -------
+    Path or None
+        None when the study has no preview table.
+    """
+    pv = study.preview
+    if pv is None or not len(pv):
+        return None
+    fig = Figure(figsize=(9.0, 3.8), layout="constrained")
+    ax_j, ax_r = fig.subplots(1, 2)
+    colors = {"cw": "tab:blue", "sdw": "tab:red"}
+    for (cost, design), grp in pv.groupby(["cost", "design"], sort=True):
+        style = {"color": colors.get(cost, "0.3"), "marker": "o", "markersize": 3,
+                 "linestyle": "-" if design == "sampled" else ":"}  # fmt: skip
+        label = f"{cost.upper()}, {design} design"
+        ax_j.plot(1e3 * grp["preview_s"], grp["ratio_inf"], label=label, **style)
+        ax_r.plot(1e3 * grp["preview_s"], 1e3 * grp["peak_rattlespace"], label=label, **style)
+    ax_j.axhline(1.0, color="k", linewidth=0.6)
+    ax_j.set_yscale("log")
+    ax_j.set_xlabel("road preview (ms)")
+    ax_j.set_ylabel("$J_{inf} / J_{opt,inf}$ (with the tail $x'Px$)")
+    ax_r.axhline(1e3 * study.config.rattle_limit, color="k", linewidth=0.6, linestyle="--")
+    ax_r.text(0.99, 1e3 * study.config.rattle_limit, "travel limit", ha="right", va="bottom",
+              transform=ax_r.get_yaxis_transform(), fontsize=7)  # fmt: skip
+    ax_r.set_xlabel("road preview (ms)")
+    ax_r.set_ylabel("peak |rattlespace| (mm)")
+    for ax in (ax_j, ax_r):
+        ax.grid(True, alpha=0.3, which="both")
+    ax_j.legend(fontsize=7)
+    a = float(pv["a"].iloc[0])
+    fig.suptitle(
+        f"SDRE with road preview against the full-preview optimum (bump a = {a:g} m, "
+        f"{study.config.control_rate:g} Hz hold; 0 ms: the current road, held)",
+        fontsize=10,
+    )
+    path = out_dir / f"preview_a{a:g}.png"
     fig.savefig(path, dpi=110)
     return path

@@ -31,6 +31,7 @@ from ..controllers._kernel import (
     extrapolate_guess,
     make_preview_workspace,
     preview_feedforward,
+    preview_feedforward_sampled,
     sdre_solve,
     sdre_solve_sampled,
 )
@@ -90,8 +91,9 @@ class LoopSettings(NamedTuple):
     """How: RK4 step ``h`` (s), ``substeps`` per sample, ``active`` (SDRE, else u = 0),
     ``warm`` (warm start of the continuous design), ``timed`` (record step times),
     ``sampled`` (the sampled-data design: Van Loan and the DARE for the hold of
-    ``substeps * h`` s, instead of the CARE), ``preview_steps`` (samples of road
-    preview; 0: none), and the solver's ``tol``, ``max_iter`` and ``res_tol``."""
+    ``substeps * h`` s, instead of the CARE), ``preview`` (the road feed-forward is on),
+    ``preview_steps`` (samples of road preview; 0: the current road, held), and the
+    solver's ``tol``, ``max_iter`` and ``res_tol``."""
 
     h: float
     substeps: int
@@ -99,6 +101,7 @@ class LoopSettings(NamedTuple):
     warm: bool
     timed: bool
     sampled: bool
+    preview: bool
     preview_steps: int
     tol: float
     max_iter: int
@@ -246,12 +249,18 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
                 for j in range(n):
                     acc -= buf.k_last[i, j] * x[j]
                 u[i] = acc
-            if settings.preview_steps > 0 and status == _sign.OK:
+            if settings.preview and status == _sign.OK:
                 dist(x, pp, buf.e)
-                preview_feedforward(
-                    buf.a, buf.b, buf.r, buf.p, buf.k, buf.e, problem.w_preview, s,
-                    settings.preview_steps, sub * h, buf.pws, u,
-                )  # fmt: skip
+                if settings.sampled:
+                    preview_feedforward_sampled(
+                        buf.a, buf.b, buf.q, buf.nm, buf.r, buf.e, buf.p, buf.k,
+                        problem.w_preview, s, settings.preview_steps, sub * h, buf.pws, u,
+                    )  # fmt: skip
+                else:
+                    preview_feedforward(
+                        buf.a, buf.b, buf.r, buf.p, buf.k, buf.e, problem.w_preview, s,
+                        settings.preview_steps, sub * h, buf.pws, u,
+                    )  # fmt: skip
         else:
             u[:] = 0.0
         if settings.timed:

@@ -298,23 +298,25 @@ def _preview(
     q: int,
     samples: int,
     period: float,
-    preview: float,
+    preview: float | None,
     noise: float,
     seed: int,
-    design: str,
 ) -> tuple[int, np.ndarray]:
     """``(preview steps, the previewed w at the sample times (samples + steps + 1, q))``."""
-    if not (isinstance(preview, int | float) and math.isfinite(preview) and preview >= 0):
-        raise InputError(f"preview: expected a finite time >= 0 s, found {preview!r}")
     if not (isinstance(noise, int | float) and math.isfinite(noise) and noise >= 0):
         raise InputError(f"preview_noise: expected a finite number >= 0, found {noise!r}")
-    steps = int(round(preview / period))
-    if steps == 0:
+    if preview is None:
         return 0, np.zeros((1, q))
+    if not (
+        isinstance(preview, int | float)
+        and not isinstance(preview, bool)
+        and math.isfinite(preview)
+        and preview >= 0
+    ):
+        raise InputError(f"preview: expected None or a finite time >= 0 s, found {preview!r}")
     if q == 0 or disturbance is None:
         raise InputError("preview: the plant has no disturbance input to preview")
-    if design != "continuous":
-        raise InputError("preview: available with design='continuous' only")
+    steps = int(round(preview / period))
     t = np.arange(samples + steps + 1) * period
     w = _disturbance(disturbance, t, q)
     if noise > 0:
@@ -363,7 +365,7 @@ def simulate_compiled(
     x0: Any = None,
     controller: Literal["sdre", "passive"] = "sdre",
     design: Design = "continuous",
-    preview: float = 0.0,
+    preview: float | None = None,
     preview_noise: float = 0.0,
     preview_seed: int = 0,
     warm_start: bool = True,
@@ -398,13 +400,18 @@ def simulate_compiled(
         applies: the frozen model and weights discretized over one period (Van Loan)
         and the DARE solved by doubling (:func:`nlqr.solve_dare`), warm-started
         by Newton-Hewer steps from the previous samples' solutions like the CARE.
-    preview : float
-        Road preview, s (default 0: none). The SDRE gain is joined by the LQ preview
-        feed-forward of the disturbance over the next ``preview`` seconds, computed at
-        each sample from the frozen A(x), B(x), E(x) and P(x)
-        (:func:`nlqr.controllers._kernel.preview_feedforward`); the disturbance is read
-        ahead from ``disturbance`` itself (a camera that sees the true road). Continuous
-        design only.
+    preview : float or None
+        Road preview, s (default None: the controller does not know the road). The
+        SDRE gain is joined by the LQ feed-forward of the disturbance over the next
+        ``preview`` seconds, held at its last previewed value beyond them (0: the
+        current disturbance, held), computed at each sample from the frozen A(x),
+        B(x), E(x) and P(x): continuous-time for ``design="continuous"``
+        (:func:`nlqr.controllers._kernel.preview_feedforward`), the exact discrete-time
+        one for the hold with ``design="sampled"``
+        (:func:`nlqr.controllers._kernel.preview_feedforward_sampled`). The disturbance
+        is read ahead from ``disturbance`` itself (a camera that sees the true road).
+        The feed-forward is optimal for a cost that does not depend on the disturbance
+        directly.
     preview_noise : float
         Standard deviation of white Gaussian noise added to each previewed disturbance
         sample, in the disturbance's unit (m for a road).
@@ -457,14 +464,15 @@ def simulate_compiled(
     n, m, q = kp.n_states, kp.n_inputs, kp.n_disturbances
     period = substeps * h
     preview_steps, w_preview = _preview(
-        disturbance, q, samples, period, preview, preview_noise, preview_seed, design
+        disturbance, q, samples, period, preview, preview_noise, preview_seed
     )
     buf = _loop.make_buffers(n, m, q)
     out = _loop.make_output(n, m, samples, substeps)
     problem = _loop.LoopProblem(kp.param_values, cost.param_values, x, w_half, w_preview)
     settings = _loop.LoopSettings(
         h, substeps, controller == "sdre", bool(warm_start), bool(timed),
-        design == "sampled", preview_steps, DEFAULT_TOL, 100, DEFAULT_RESIDUAL_TOL,
+        design == "sampled", preview is not None, preview_steps, DEFAULT_TOL, 100,
+        DEFAULT_RESIDUAL_TOL,
     )  # fmt: skip
     stop, sample, detail = _loop.loop_for(kp, cost)(problem, settings, buf, out)
     t_stop = sample * substeps * h

@@ -15,15 +15,21 @@ __all__ = [
     "AUDIT_COSTS",
     "AUDIT_GUESSES",
     "AuditConfig",
+    "controller_design",
     "make_cost",
     "quick_config",
 ]
 
 CostName = Literal["cw", "sdw"]
-ControllerName = Literal["passive", "cw", "sdw"]
+ControllerName = Literal[
+    "passive", "cw", "sdw", "cw-sampled", "sdw-sampled", "cw-preview", "sdw-preview"
+]
+Design = Literal["continuous", "sampled"]
 GuessName = Literal["zero", "cw", "sdw", "random"]
 AUDIT_COSTS: tuple[CostName, ...] = ("cw", "sdw")
-AUDIT_CONTROLLERS: tuple[ControllerName, ...] = ("passive", "cw", "sdw")
+AUDIT_CONTROLLERS: tuple[ControllerName, ...] = (
+    "passive", "cw", "sdw", "cw-sampled", "sdw-sampled", "cw-preview", "sdw-preview"
+)  # fmt: skip
 AUDIT_GUESSES: tuple[GuessName, ...] = ("zero", "cw", "sdw", "random")
 
 
@@ -62,8 +68,17 @@ class AuditConfig:
         Bump half-heights a, m (default 0.01 and 0.055: the 2 cm and 11 cm bumps).
     costs : tuple of {"cw", "sdw"}
         Costs to audit (each controller is scored with each).
-    controllers : tuple of {"passive", "cw", "sdw"}
-        Controllers to score.
+    controllers : tuple of {"passive", "cw", "sdw", "cw-sampled", "sdw-sampled", \
+"cw-preview", "sdw-preview"}
+        Controllers to score: the seed's continuous design (``cw``, ``sdw``), the
+        sampled-data design (``-sampled``) and the sampled-data design with
+        ``preview`` s of road preview (``-preview``). The variants are scored with
+        their own cost only; passive, ``cw`` and ``sdw`` with every cost.
+    preview : float
+        Road preview of the ``-preview`` controllers, s (default 0.2).
+    preview_times : tuple of float
+        Preview lengths of the preview table (both designs, the largest bump), s;
+        empty for none. 0 is the current road height, held.
     duration : float
         Window, s (default 2). J and J_opt are both over this window.
     control_rate : float
@@ -122,6 +137,8 @@ class AuditConfig:
     bump_a: tuple[float, ...] = (0.01, 0.055)
     costs: tuple[CostName, ...] = AUDIT_COSTS
     controllers: tuple[ControllerName, ...] = AUDIT_CONTROLLERS
+    preview: float = 0.2
+    preview_times: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2, 0.5)
     duration: float = 2.0
     control_rate: float = 1000.0
     substeps: int = 10
@@ -157,6 +174,12 @@ class AuditConfig:
             self, "controllers", _names("controllers", self.controllers, AUDIT_CONTROLLERS)
         )
         object.__setattr__(self, "guesses", _names("guesses", self.guesses, AUDIT_GUESSES))
+        object.__setattr__(self, "preview", _positive("preview", self.preview))
+        previews = tuple(self.preview_times)
+        for t in previews:
+            if isinstance(t, bool) or not isinstance(t, int | float) or not (0 <= t < math.inf):
+                raise InputError(f"preview_times: expected finite times >= 0 s, found {t!r}")
+        object.__setattr__(self, "preview_times", tuple(float(t) for t in previews))
         for label in ("duration", "control_rate", "random_scale", "tol", "rattle_limit"):
             object.__setattr__(self, label, _positive(label, getattr(self, label)))
         object.__setattr__(self, "nmpc_costs", _names("nmpc_costs", self.nmpc_costs, AUDIT_COSTS))
@@ -226,7 +249,15 @@ def quick_config() -> AuditConfig:
         regulation_rates=(1000.0,),
         regulation_times=(0.1,),
         regulation_duration=0.3,
+        preview_times=(0.0, 0.1),
     )
+
+
+def controller_design(name: str, config: AuditConfig) -> tuple[str, Design, float | None]:
+    """``(cost name, design, preview)`` of an audit controller (not ``passive``)."""
+    base, _, variant = name.partition("-")
+    design: Design = "sampled" if variant else "continuous"
+    return base, design, (config.preview if variant == "preview" else None)
 
 
 def make_cost(name: str, config: AuditConfig) -> SymbolicCost:

@@ -1,4 +1,5 @@
-"""The audit's further problems: constrained minimum peak acceleration, regulation, NMPC."""
+"""The audit's further problems: constrained minimum peak acceleration, regulation, road
+preview, NMPC."""
 
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from ._study import OptimalTrajectory
 
 __all__ = ["ConstrainedResult", "SampledTrajectory", "constrained_table", "nmpc_table",
-           "regulation_table"]  # fmt: skip
+           "origin_P", "preview_table", "regulation_table"]  # fmt: skip
 
 OnTask = Callable[[str], None]
 
@@ -122,7 +123,57 @@ def constrained_table(
     return ConstrainedResult(pd.DataFrame(rows), trajectories)
 
 
-def _origin_P(cost: SymbolicCost) -> np.ndarray | None:
+def preview_table(
+    config: AuditConfig, *, optimality_rows: list[dict], tick: OnTask
+) -> pd.DataFrame | None:
+    """SDRE with road preview against the optimum, on the largest bump.
+
+    For each cost, design (the seed's continuous one and the sampled-data one) and
+    preview length of ``config.preview_times``: J / J_opt over the window, J_inf /
+    J_opt_inf with the tail x_N'P x_N added to both, and the peaks of body acceleration,
+    rattlespace and force. J_opt and J_opt_inf are read from the optimality rows of
+    the same bump and cost (None when there are none or no preview times).
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        Columns ``a, cost, design, preview_s, J, ratio, J_inf, ratio_inf, peak_accel,
+        peak_rattlespace, peak_force`` (m/s^2, m, N).
+    """
+    if not config.preview_times:
+        return None
+    a = max(config.bump_a)
+    road = Bump(a=a)
+    rows = []
+    for cost_name in config.costs:
+        ref = [r for r in optimality_rows if r["a"] == a and r["cost"] == cost_name]
+        if not ref:
+            continue
+        J_opt, J_opt_inf = ref[0]["J_opt"], ref[0]["J_opt_inf"]
+        cost = make_cost(cost_name, config)
+        P = origin_P(cost)
+        for design in ("continuous", "sampled"):
+            for t_p in config.preview_times:
+                res = simulate_compiled(
+                    config.car, cost, road, t_final=config.duration,
+                    control_rate=config.control_rate, substeps=config.substeps,
+                    design=design, preview=t_p,
+                )  # fmt: skip
+                J_inf = res.J + (0.0 if P is None else float(res.x[-1] @ P @ res.x[-1]))
+                o = res.outputs
+                rows.append(
+                    {"a": a, "cost": cost_name, "design": design, "preview_s": t_p,
+                     "J": res.J, "ratio": res.J / J_opt, "J_inf": J_inf,
+                     "ratio_inf": J_inf / J_opt_inf,
+                     "peak_accel": float(np.max(np.abs(o["body_acceleration"]))),
+                     "peak_rattlespace": float(np.max(np.abs(o["rattlespace"]))),
+                     "peak_force": float(np.max(np.abs(res.u)))}
+                )  # fmt: skip
+                tick(f"preview a={a:g} {cost_name} {design} {1e3 * t_p:g} ms")
+    return pd.DataFrame(rows)
+
+
+def origin_P(cost: SymbolicCost) -> np.ndarray | None:
     """The CARE solution of the model frozen at the origin (None if it has none)."""
     plant = cost.plant
     x = np.zeros(plant.n_states)
@@ -157,7 +208,7 @@ def regulation_table(config: AuditConfig, tick: OnTask) -> pd.DataFrame:
     rows = []
     for cost_name in config.costs:
         cost = make_cost(cost_name, config)
-        P = _origin_P(cost)
+        P = origin_P(cost)
         model = casadi_model(cost)
         for a in config.bump_a:
             closed = simulate_compiled(
@@ -265,7 +316,7 @@ def nmpc_table(
         for variant in NMPC_VARIANTS:
             run = run_nmpc(
                 model, grid, road.height, variant=variant, horizon=horizon,
-                terminal_P=_origin_P(cost), scales=scales,
+                terminal_P=origin_P(cost), scales=scales,
                 J_scale=sdre.J * horizon / grid.intervals,
             )  # fmt: skip
             rows.append(

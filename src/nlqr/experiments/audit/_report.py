@@ -44,6 +44,7 @@ def write_audit(study: AuditStudy, out_dir: Path, figures: list[Path]) -> list[P
         "starting_guesses.csv": study.guesses,
         "constrained.csv": study.constrained,
         "regulation.csv": study.regulation,
+        "preview.csv": study.preview,
         "nmpc.csv": study.nmpc,
         "known_value_function.csv": study.hjb,
     }
@@ -63,6 +64,7 @@ def _verdicts(study: AuditStudy) -> list[str]:
     spread = gs.groupby(["a", "cost"])["rel_to_best"].max()
     worst_spread = float(spread.max())
     min_ratio = float(opt["ratio"].min())
+    min_inf = float(opt["ratio_inf"].min())
     worst_check = float(chk["rel_diff"].max())
     failed = gs[~gs["status"].isin(["Solve_Succeeded", "Solved_To_Acceptable_Level"])]
     lines = [
@@ -71,6 +73,8 @@ def _verdicts(study: AuditStudy) -> list[str]:
         + ("PASS" if worst_spread <= REPRODUCIBILITY_TOL else "FAIL"),
         f"- **J_opt <= J for every controller:** the smallest ratio J / J_opt is "
         f"{min_ratio:.6g}: " + ("PASS" if min_ratio >= 1.0 - 1e-9 else "FAIL"),
+        f"- **J_opt_inf <= J_inf for every controller:** the smallest ratio is "
+        f"{min_inf:.6g}: " + ("PASS" if min_inf >= 1.0 - 1e-9 else "FAIL"),
         f"- **Cross-check of J:** the CasADi objective of each controller's own force "
         f"sequence against nlqr's `SimulationResult.J` differs by at most "
         f"{worst_check:.2g} relative (accepted: {CROSS_CHECK_TOL:g}): "
@@ -137,7 +141,12 @@ _MEANING = (
     "to +2.95 % on the Primbs-Nevistic-Doyle example); those two cases are not re-run here. "
     "The ratios below measure the loss: J / J_opt, where J_opt uses full knowledge of "
     "the road (preview), so part of each ratio is the value of preview, and part the "
-    "hold rate (see the regulation table, where there is no road to preview)."
+    "hold rate (see the regulation table, where there is no road to preview). "
+    "`ratio` compares the costs over the window, as issue 12 defines them; the window "
+    "optimum may leave the car moving when the window closes (CW leaves the wheel-hop "
+    "mode nearly undamped), which no infinite-horizon controller does. `ratio_inf` "
+    "adds the tail x'Px of the CARE at the origin to both, the controller's and the "
+    "optimum's (re-solved with that terminal cost): the problem SDRE actually solves."
 )
 
 
@@ -156,6 +165,45 @@ def _summary(study: AuditStudy) -> list[str]:
             out.append(
                 f"- {200 * a:g} cm bump: {cost.upper()} SDRE costs "
                 f"{float(own['ratio'].iloc[0]):.3g}x the optimum of its own cost."
+            )
+    for (a, cost), grp in opt.groupby(["a", "cost"], sort=True):
+        for name in (f"{cost}-sampled", f"{cost}-preview"):
+            row = grp[grp["controller"] == name]
+            if len(row):
+                what = ("the sampled-data design" if name.endswith("sampled") else
+                        f"the sampled-data design with {1e3 * study.config.preview:g} ms of "
+                        "road preview")  # fmt: skip
+                out.append(
+                    f"- {200 * a:g} cm bump: {cost.upper()} SDRE with {what} costs "
+                    f"{float(row['ratio'].iloc[0]):.3g}x the window optimum, "
+                    f"{float(row['ratio_inf'].iloc[0]):.3g}x with the tail."
+                )
+    pv = study.preview
+    if pv is not None and len(pv):
+        for (cost, design), grp in pv.groupby(["cost", "design"], sort=True):
+            pairs = ", ".join(
+                f"{1e3 * r.preview_s:g} ms: {r.ratio:.3g}x / {r.ratio_inf:.3g}x"
+                for r in grp.itertuples()
+            )
+            out.append(
+                f"- Preview, {cost.upper()} cost, {design} design (window / with tail): {pairs}."
+            )
+        sdw = pv[(pv["cost"] == "sdw") & (pv["design"] == "sampled")]
+        if len(sdw):
+            best = sdw.loc[sdw["peak_rattlespace"].idxmin()]
+            a = max(study.config.bump_a)
+            traj = study.optimal.get((a, "sdw"))
+            opt_peak = (
+                "" if traj is None else
+                f"; the SDW cost's own optimum, with full preview, reaches "
+                f"{1e3 * float(np.max(np.abs(traj.outputs['rattlespace']))):.3g} mm at "
+                f"{float(np.max(np.abs(traj.outputs['body_acceleration']))):.3g} m/s^2: the "
+                "dead-zone penalty prices travel beyond 20 mm, it does not forbid it"
+            )  # fmt: skip
+            out.append(
+                f"- SDW with preview: at best {1e3 * best['peak_rattlespace']:.3g} mm of "
+                f"travel ({1e3 * best['preview_s']:g} ms of preview, peak acceleration "
+                f"{best['peak_accel']:.3g} m/s^2){opt_peak}."
             )
     reg = study.regulation
     if reg is not None and len(reg):
@@ -216,7 +264,13 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
     lines += _conditions(study)
     lines += ["", '## What "optimal" means for SDRE', "", _MEANING, ""]
     lines += ["## Summary of the measurements", ""] + _summary(study) + ["", "## Results", ""]
-    lines += [_md(opt), "", "ratio = J / J_opt under the cost named in `cost`.", ""]
+    lines += [
+        _md(opt), "",
+        "ratio = J / J_opt under the cost named in `cost`; ratio_inf = J_inf / J_opt_inf, "
+        "both with the tail x'Px of the CARE at the origin. `-sampled`: the sampled-data "
+        f"design; `-preview`: the sampled-data design with {1e3 * study.config.preview:g} "
+        "ms of road preview (its exact discrete-time feed-forward).", "",
+    ]  # fmt: skip
     lines += _verdicts(study)
     lines += ["", "### Starting guesses", "", _md(study.guesses), ""]
     lines += ["### Cross-check of J", "", _md(study.checks, ".10g"), ""]
@@ -240,6 +294,17 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
             f"over {study.config.regulation_duration:g} s plus the terminal cost x'Px of "
             "the CARE at the origin (both):", "",
             _md(study.regulation), "",
+        ]  # fmt: skip
+    if study.preview is not None:
+        lines += [
+            f"### Road preview (a = {max(study.config.bump_a):g} m)", "",
+            "SDRE with the LQ feed-forward of the previewed road, for each design and "
+            "preview length (0: the current road height, held; the road is held at its "
+            "last previewed value beyond the preview). The continuous design uses the "
+            "continuous-time feed-forward; the sampled-data design the exact discrete-time "
+            "one for the hold, with the road's effect on the cost within each hold. The "
+            "bump starts at t = 0, so no preview gives any lead time before it.", "",
+            _md(study.preview), "",
         ]  # fmt: skip
     if study.nmpc is not None:
         lines += [
@@ -269,6 +334,8 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
     lines += [
         f"- `{f}`: "
         + ("the constrained optima against CW and SDW" if f.startswith("constrained")
+           else "J_inf / J_opt_inf and the peak travel against the preview length"
+           if f.startswith("preview")
            else "the optimum against each controller (with the cumulative cost J(t)/J_opt)")
         for f in figures
     ]  # fmt: skip

@@ -14,8 +14,15 @@ from ...model import KernelCost
 from ...model._casadi import casadi_model
 from ...roads import Bump
 from ...simulation import SimulationResult, simulate, simulate_compiled
-from ._config import AuditConfig, make_cost
-from ._extras import SampledTrajectory, constrained_table, nmpc_table, regulation_table
+from ._config import AuditConfig, controller_design, make_cost
+from ._extras import (
+    SampledTrajectory,
+    constrained_table,
+    nmpc_table,
+    origin_P,
+    preview_table,
+    regulation_table,
+)
 from ._hjb import hjb_table
 from ._ocp import HoldGrid, OcpSolution, interval_function, rollout, solve_min_cost, stage_samples
 
@@ -71,8 +78,10 @@ class AuditStudy:
     ----------
     config : AuditConfig
     optimality : pandas.DataFrame
-        Columns ``a, cost, controller, J, J_opt, ratio`` (ratio = J / J_opt); the
-        controllers, then the NMPC variants (``nmpc-state``, ``nmpc-held``,
+        Columns ``a, cost, controller, J, J_opt, ratio`` (ratio = J / J_opt), and
+        ``J_inf, J_opt_inf, ratio_inf``: the same with the tail x_N'P x_N (P: the CARE
+        at the origin) added to both, i.e. the infinite-horizon problem the controllers
+        solve; the controllers, then the NMPC variants (``nmpc-state``, ``nmpc-held``,
         ``nmpc-preview``) where they ran.
     checks : pandas.DataFrame
         The cross-check of J: ``a, cost, controller, J_nlqr, J_casadi, rel_diff``, the
@@ -89,6 +98,8 @@ class AuditStudy:
         Their optimal trajectories, by the table's ``case``.
     regulation : pandas.DataFrame or None
         The regulation table (:func:`regulation_table`).
+    preview : pandas.DataFrame or None
+        The preview table (:func:`preview_table`).
     nmpc : pandas.DataFrame or None
         The NMPC baseline (:func:`nmpc_table`); its J rows are also in ``optimality``.
     hjb : pandas.DataFrame or None
@@ -106,6 +117,7 @@ class AuditStudy:
     constrained: pd.DataFrame | None
     constrained_optimal: dict[str, SampledTrajectory] | None
     regulation: pd.DataFrame | None
+    preview: pd.DataFrame | None
     nmpc: pd.DataFrame | None
     hjb: pd.DataFrame | None
     seconds: float
@@ -114,7 +126,9 @@ class AuditStudy:
 def count_tasks(config: AuditConfig) -> int:
     """Number of progress steps :func:`run_audit` reports (for a progress bar)."""
     n_bumps, n_costs = len(config.bump_a), len(config.costs)
-    n = n_bumps * (len(config.controllers) * n_costs + n_costs * len(config.guesses))
+    scored = sum(_scored_with(c, k) for c in config.controllers for k in config.costs)
+    n = n_bumps * (scored + n_costs * (len(config.guesses) + 1))
+    n += len(config.costs) * len(config.preview_times) * 2
     if config.constrained:
         n += 2
     if config.nmpc:
@@ -135,7 +149,7 @@ def _score(config: AuditConfig, road: Bump, controller: str, cost: KernelCost) -
     """Run ``controller`` on ``road``; its J is scored with ``cost``.
 
     The passive car and a controller scored with its own cost run in the compiled loop;
-    a controller scored with the other cost runs in :func:`nlqr.simulate` with
+    ``cw`` or ``sdw`` scored with the other cost runs in :func:`nlqr.simulate` with
     ``cost=`` (the compiled loop scores with the cost it controls with).
     """
     T, rate, sub = config.duration, config.control_rate, config.substeps
@@ -144,13 +158,30 @@ def _score(config: AuditConfig, road: Bump, controller: str, cost: KernelCost) -
             config.car, cost, road, t_final=T, control_rate=rate, substeps=sub,
             controller="passive",
         )  # fmt: skip
-    design = make_cost(controller, config)
-    if design.params == cost.params:
+    base, design, preview = controller_design(controller, config)
+    own = make_cost(base, config)
+    if own.params == cost.params:
         return simulate_compiled(
-            config.car, cost, road, t_final=T, control_rate=rate, substeps=sub
+            config.car, cost, road, t_final=T, control_rate=rate, substeps=sub,
+            design=design, preview=preview,
         )  # fmt: skip
-    ctrl = SDREController(config.car, design)
+    ctrl = SDREController(config.car, own)
     return simulate(config.car, ctrl, road, t_final=T, control_rate=rate, substeps=sub, cost=cost)
+
+
+def _scored_with(name: str, cost_name: str) -> bool:
+    """Whether the audit scores controller ``name`` with cost ``cost_name``."""
+    return "-" not in name or name.partition("-")[0] == cost_name
+
+
+def _own_cost(name: str) -> str:
+    """The cost a controller is designed with (passive: scored with CW)."""
+    return "cw" if name == "passive" else name.partition("-")[0]
+
+
+def _tail(res: SimulationResult, P: np.ndarray | None) -> float:
+    """x_N' P x_N at the end of a run (0 without P)."""
+    return 0.0 if P is None else float(res.x[-1] @ P @ res.x[-1])
 
 
 def _guess(name: str, runs: dict[str, SimulationResult], config: AuditConfig) -> np.ndarray:
@@ -178,8 +209,11 @@ def _audit_case(
     scored: dict[str, float] = {}
     cumulative: dict[str, np.ndarray] = {}
     checks = []
-    for name in config.controllers:
+    P = origin_P(cost)
+    tails: dict[str, float] = {}
+    for name in (c for c in config.controllers if _scored_with(c, cost_name)):
         res = _score(config, road, name, cost)
+        tails[name] = res.J + _tail(res, P)
         J_cas = rollout(step, x0, _held(res, config.substeps, grid.intervals), w).J
         scored[name] = res.J
         cumulative[name] = np.column_stack([res.t, res.cost])
@@ -202,6 +236,18 @@ def _audit_case(
         tick(f"a={a:g} {cost_name}: IPOPT from {g} ({sols[g].seconds:.1f} s)")
     ok = {g: s for g, s in sols.items() if s.success} or sols
     best = min(ok.values(), key=lambda s: s.J)
+    # the infinite-horizon problem: the same window plus the tail x_N'P x_N, from the
+    # window optimum and from the best controller's forces
+    inf_sols = [
+        solve_min_cost(
+            step, x0, w, u, J_scale=J_passive, terminal_P=P, scales=scales, tol=config.tol,
+            max_iter=config.max_iter,
+        )
+        for u in (best.u, _held(runs[cost_name], config.substeps, grid.intervals))
+    ]  # fmt: skip
+    inf_ok = [s for s in inf_sols if s.success] or inf_sols
+    J_opt_inf = min(s.J for s in inf_ok)
+    tick(f"a={a:g} {cost_name}: IPOPT with the terminal cost")
     guess_rows = [
         {"a": a, "cost": cost_name, "guess": g, "J": s.J, "status": s.status,
          "iterations": s.iterations, "seconds": s.seconds, "rel_to_best": s.J / best.J - 1.0}
@@ -209,7 +255,8 @@ def _audit_case(
     ]  # fmt: skip
     rows = [
         {"a": a, "cost": cost_name, "controller": name, "J": J, "J_opt": best.J,
-         "ratio": J / best.J}
+         "ratio": J / best.J, "J_inf": tails[name], "J_opt_inf": J_opt_inf,
+         "ratio_inf": tails[name] / J_opt_inf}
         for name, J in scored.items()
     ]  # fmt: skip
     roll = rollout(step, x0, best.u, w)
@@ -256,9 +303,9 @@ def run_audit(config: AuditConfig | None = None, *, on_task: OnTask | None = Non
     optimal: dict[tuple[float, str], OptimalTrajectory] = {}
     for a in config.bump_a:
         road = Bump(a=a)
-        own = {
-            name: _score(config, road, name, make_cost("cw" if name == "passive" else name, config))
-            for name in ("passive", "cw", "sdw")
+        own: dict[str, SimulationResult] = {
+            name: _score(config, road, name, make_cost(_own_cost(name), config))
+            for name in dict.fromkeys(("passive", "cw", "sdw", *config.controllers))
         }
         runs.update({(a, name): own[name] for name in config.controllers})
         for cost_name in config.costs:
@@ -269,10 +316,11 @@ def run_audit(config: AuditConfig | None = None, *, on_task: OnTask | None = Non
             optimal[(a, cost_name)] = traj
     constrained = constrained_table(config, optimal, runs, tick) if config.constrained else None
     regulation = regulation_table(config, tick) if config.regulation else None
+    preview = preview_table(config, optimality_rows=rows, tick=tick)
     nmpc = nmpc_table(config, optimal, tick) if config.nmpc else None
     hjb = hjb_table(config, tick) if config.hjb else None
     columns = ["a", "cost", "controller", "J", "J_opt", "ratio"]
-    optimality = pd.DataFrame(rows, columns=columns)
+    optimality = pd.DataFrame(rows, columns=[*columns, "J_inf", "J_opt_inf", "ratio_inf"])
     if nmpc is not None:
         optimality = pd.concat([optimality, nmpc[columns]], ignore_index=True)
     return AuditStudy(
@@ -285,6 +333,7 @@ def run_audit(config: AuditConfig | None = None, *, on_task: OnTask | None = Non
         constrained=None if constrained is None else constrained.table,
         constrained_optimal=None if constrained is None else constrained.trajectories,
         regulation=regulation,
+        preview=preview,
         nmpc=nmpc,
         hjb=hjb,
         seconds=time.perf_counter() - start,
