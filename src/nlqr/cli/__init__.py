@@ -14,6 +14,7 @@ import click
 from ..exceptions import NLQRError
 from ._audit import audit_command
 from ._bench import bench_command
+from ._codegen import codegen_command
 from ._paper import paper_command
 from ._plot_sweep import plot_sweep_command
 from ._sweep import config_reference_command, sweep_command
@@ -30,6 +31,7 @@ def cli() -> None:
 cli.add_command(paper_command)
 cli.add_command(audit_command)
 cli.add_command(bench_command)
+cli.add_command(codegen_command)
 cli.add_command(plot_sweep_command)
 
 

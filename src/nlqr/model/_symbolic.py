@@ -493,6 +493,7 @@ class SymbolicCost(KernelCost):
         self._plant = plant
         self._cparams = tuple(cmap)
         self._zs, self._ws = zs, ws
+        self._Q, self._N, self._R = Q, N, R
         self._name = str(name)
         names = plant.symbol_names()
         names.update({s: f"c[{i}]" for i, s in enumerate(self._cparams)})
@@ -515,6 +516,17 @@ class SymbolicCost(KernelCost):
     def weights_symbolic(self) -> dict[str, sp.Expr]:
         """The weights W_i(x) of :attr:`outputs_symbolic`, by output name."""
         return dict(self._ws)
+
+    @property
+    def care_weights_symbolic(self) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+        """The CARE weights ``(Q(x), N(x), R(x))``, (n, n), (n, m), (m, m), as the kernels
+        evaluate them (the generated C step prints the same expressions)."""
+        return self._Q, self._N, self._R
+
+    @property
+    def param_symbols(self) -> tuple[sp.Symbol, ...]:
+        """The cost's own parameter symbols, in the order of :attr:`param_names`."""
+        return self._cparams
 
 
 def _cost_source(

@@ -1,0 +1,14 @@
+"""Generated C: one model's SDRE step as dependency-free C99 (``nlqr codegen``)."""
+
+from ._build import CStep, compile_shared, find_compiler
+from ._generate import MAX_ITER, GeneratedC, generate_c, write_c
+
+__all__ = [
+    "MAX_ITER",
+    "CStep",
+    "GeneratedC",
+    "compile_shared",
+    "find_compiler",
+    "generate_c",
+    "write_c",
+]

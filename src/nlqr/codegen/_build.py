@@ -1,0 +1,140 @@
+"""Compile a generated C step with the system compiler and call it from Python (ctypes).
+
+This is the verification path (tests, benchmarks, a user checking the generated code
+against the library): the step itself needs neither Python nor this module.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import InputError
+from ._generate import GeneratedC, write_c
+
+__all__ = ["STRICT_FLAGS", "CStep", "compile_shared", "find_compiler"]
+
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
+"""The warning flags the generated code is held to."""
+
+
+def find_compiler() -> str | None:
+    """The C compiler: ``$CC`` if set, else ``cc`` or ``gcc`` on the PATH; None if none."""
+    env = os.environ.get("CC")
+    if env:
+        return shutil.which(env) or None
+    return shutil.which("cc") or shutil.which("gcc")
+
+
+def compile_shared(
+    code: GeneratedC,
+    directory: Path,
+    *,
+    opt: Sequence[str] = ("-O2",),
+    compiler: str | None = None,
+) -> Path:
+    """Write ``code`` into ``directory`` and build ``lib<prefix>.so`` from it.
+
+    Compiled with :data:`STRICT_FLAGS` (so any warning fails the build), ``opt`` and
+    ``-fPIC -shared``; linked with libm.
+
+    Raises
+    ------
+    nlqr.InputError
+        No C compiler, or the build failed (the compiler's message is included).
+    """
+    cc = compiler or find_compiler()
+    if cc is None:
+        raise InputError("compiler: no C compiler found (set CC, or install gcc)")
+    _, source = write_c(code, directory)
+    lib = Path(directory) / f"lib{code.prefix}.so"
+    cmd = [cc, *STRICT_FLAGS, *opt, "-fPIC", "-shared", str(source), "-o", str(lib), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise InputError(f"compiler: {' '.join(cmd)} failed: {proc.stderr.strip()}")
+    return lib
+
+
+class _Diag(ctypes.Structure):
+    _fields_ = [
+        ("residual", ctypes.c_double),
+        ("status", ctypes.c_int),
+        ("detail", ctypes.c_int),
+        ("iterations", ctypes.c_int),
+        ("warm", ctypes.c_int),
+        ("fallback", ctypes.c_int),
+    ]
+
+
+class CStep:
+    """A compiled C step loaded with ctypes: ``u, diag = step(x)``.
+
+    Parameters
+    ----------
+    code : GeneratedC
+        The generated code (for its sizes and the state's layout).
+    library : Path
+        The shared library built from it (:func:`compile_shared`).
+    warm : bool
+        Warm start (the default of ``nlqr_<name>_init``); False solves every sample
+        cold by the sign method.
+    """
+
+    def __init__(self, code: GeneratedC, library: Path, *, warm: bool = True) -> None:
+        self._code = code
+        self._lib = ctypes.CDLL(str(library))
+        pre = code.prefix
+        self._init = getattr(self._lib, f"{pre}_init")
+        self._reset = getattr(self._lib, f"{pre}_reset")
+        self._step = getattr(self._lib, f"{pre}_step")
+        size_fn = getattr(self._lib, f"{pre}_state_size")
+        size_fn.restype = ctypes.c_ulong
+        if size_fn() != code.state_bytes:
+            raise InputError(f"library: state size {size_fn()} bytes, expected {code.state_bytes}")
+        self._state = (ctypes.c_char * code.state_bytes)()
+        self._init(self._state)
+        ctypes.c_int.from_buffer(self._state, code.offsets["warm"]).value = int(bool(warm))
+        self._x = np.zeros(code.n_states)
+        self._u = np.zeros(code.n_inputs)
+        self._diag = _Diag()
+        dptr = ctypes.POINTER(ctypes.c_double)
+        self._step.argtypes = [ctypes.c_void_p, dptr, dptr, ctypes.POINTER(_Diag)]
+        self._step.restype = ctypes.c_int
+        self._xp = self._x.ctypes.data_as(dptr)
+        self._up = self._u.ctypes.data_as(dptr)
+        self._sp = ctypes.addressof(self._state)
+
+    def reset(self) -> None:
+        """Forget the warm start's history and the held gain."""
+        self._reset(self._state)
+
+    def params(self, which: str = "pp") -> np.ndarray:
+        """A view of the plant (``"pp"``) or cost (``"cp"``) parameters in the state."""
+        count = len(self._code.plant_params if which == "pp" else self._code.cost_params)
+        return np.frombuffer(
+            memoryview(self._state).cast("B"),
+            dtype=np.float64,
+            count=count,
+            offset=self._code.offsets[which],
+        )
+
+    def __call__(self, x: Any) -> tuple[np.ndarray, dict[str, float]]:
+        """One step at state ``x`` (n,): the control u (m,) and the diagnostics."""
+        self._x[:] = np.asarray(x, dtype=np.float64)
+        status = self._step(self._sp, self._xp, self._up, ctypes.byref(self._diag))
+        d = self._diag
+        return self._u.copy(), {
+            "status": status,
+            "detail": d.detail,
+            "iterations": d.iterations,
+            "residual": d.residual,
+            "warm": bool(d.warm),
+            "fallback": bool(d.fallback),
+        }

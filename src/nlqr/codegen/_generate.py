@@ -1,0 +1,349 @@
+"""Generate one model's SDRE step as portable C99: one ``.c`` and one ``.h`` file.
+
+The model comes from the model layer, the one definition every other path derives from:
+A(x) and B(x) from :class:`~nlqr.SymbolicPlant`, Q(x), N(x), R(x) and the weight checks
+from :class:`~nlqr.SymbolicCost`, printed by SymPy's C99 printer
+(:mod:`nlqr.codegen._printer`). The solver is the template ``sdre_step.c.in``, the
+library's compiled SDRE step written in C (see its header comment), specialised by
+compile-time sizes.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from ..exceptions import InputError
+from ..model import SymbolicCost, SymbolicPlant
+from ..riccati._care import DEFAULT_RESIDUAL_TOL, DEFAULT_TOL
+from ..riccati._sign import KRONECKER_MAX_N
+from ._printer import c_matrix_body, ipow_helpers
+
+__all__ = ["GeneratedC", "generate_c", "write_c"]
+
+MAX_ITER = 100
+"""Largest number of sign iterations per solve: the library's (``simulate_compiled``)."""
+
+_NAME = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GeneratedC:
+    """The generated C step of one model.
+
+    Parameters
+    ----------
+    name : str
+        Model name; the functions are ``nlqr_<name>_init``, ``_reset``, ``_step``.
+    header, source : str
+        The text of ``nlqr_<name>.h`` and ``nlqr_<name>.c``.
+    n_states, n_inputs : int
+        n and m.
+    state_bytes : int
+        ``sizeof(nlqr_<name>_state)``: all the step's memory (parameters, the warm
+        start's history and the work arrays), checked at compile time.
+    plant_params, cost_params : tuple of str
+        The parameter names, in the order of ``state.pp`` and ``state.cp``.
+    """
+
+    name: str
+    header: str
+    source: str
+    n_states: int
+    n_inputs: int
+    state_bytes: int
+    offsets: dict[str, int]
+    plant_params: tuple[str, ...]
+    cost_params: tuple[str, ...]
+
+    @property
+    def prefix(self) -> str:
+        """``nlqr_<name>``: the file stem and the prefix of every public symbol."""
+        return f"nlqr_{self.name}"
+
+
+def _layout(n: int, m: int, np_alloc: int, nc_alloc: int) -> tuple[list[str], int, dict[str, int]]:
+    """The state struct's fields (doubles first, then ints), its size in bytes and the
+    byte offset of each field."""
+    nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
+    lyap = 2 if n <= KRONECKER_MAX_N else 6
+    nn = n * n
+    doubles = [
+        ("pp", np_alloc, "plant parameters (init sets the model's values)"),
+        ("cp", nc_alloc, "cost parameters (init sets the model's values)"),
+        ("p", nn, "P of the last sample, then the warm start's guess"),
+        ("p_old", nn, "P one sample back"),
+        ("p_older", nn, "P two samples back"),
+        ("k_last", m * n, "the last good gain K"),
+        ("a", nn, "A(x)"),
+        ("b", n * m, "B(x)"),
+        ("q", nn, "Q(x)"),
+        ("nm", n * m, "N(x)"),
+        ("r", m * m, "R(x)"),
+        ("acl", nn, "A - BK"),
+        ("k", m * n, "K of this sample"),
+        ("rinv", m * m, "R^-1"),
+        ("lr", m * m, "Cholesky factor of R"),
+        ("brinv", n * m, "B R^-1"),
+        ("rinv_nt", m * n, "R^-1 N'"),
+        ("btp", m * n, "B'P + N'"),
+        ("z", 4 * nn, "the sign iterate (2n, 2n)"),
+        ("zinv", 4 * nn, "its inverse"),
+        ("lu", 4 * nn, "its LU factors"),
+        ("mls", 2 * nn, "least-squares matrix (2n, n)"),
+        ("yls", 2 * nn, "least-squares right-hand side (2n, n)"),
+        ("tau", n, "Householder scalars"),
+        ("at", nn, "A~"),
+        ("qt", nn, "Q~"),
+        ("g", nn, "G = B R^-1 B'"),
+        ("t", 3 * nn, "A~'P, GP and the residual matrix"),
+        ("lyap", lyap * nn, "the Newton-Kleinman step and its Lyapunov solve"),
+        ("small", 3 * nn, "the closed-loop sign iteration"),
+        ("kron", nk * nk, "the Lyapunov equation as a linear system"),
+        ("kvec", nk, "its right-hand side"),
+        ("dscale", n, "symplectic balancing D"),
+    ]
+    ints = [
+        ("piv", 2 * n, "pivots at size 2n"),
+        ("npiv", n, "pivots at size n"),
+        ("kpiv", nk, "pivots of the linear system"),
+        ("warm", 1, "1: warm start (init sets it); 0: a cold sign solve at every sample"),
+        ("streak", 1, "consecutive samples solved"),
+        ("have_last", 1, "1 once a gain has been found"),
+    ]
+    lines = []
+    offsets: dict[str, int] = {}
+    at = 0
+    for fname, size, doc in doubles:
+        lines.append(f"    double {fname}[{size}]; /* {doc} */")
+        offsets[fname] = at
+        at += 8 * size
+    for fname, size, doc in ints:
+        dim = f"[{size}]" if fname in ("piv", "npiv", "kpiv") else ""
+        lines.append(f"    int {fname}{dim}; /* {doc} */")
+        offsets[fname] = at
+        at += 4 * size
+    at += (-at) % 8  # the struct's alignment is a double's
+    return lines, at, offsets
+
+
+def _model_functions(plant: SymbolicPlant, cost: SymbolicCost) -> str:
+    """The C functions ``sdc_`` and ``weights_`` of the model."""
+    names = plant.symbol_names()
+    names.update({s: f"c[{i}]" for i, s in enumerate(cost.param_symbols)})
+    sdc = c_matrix_body([("a", plant.A_symbolic), ("b", plant.B_symbolic)], names)
+    Q, N, R = cost.care_weights_symbolic
+    weights = list(cost.weights_symbolic.values())
+    wt = [(f"wt{i}", w) for i, w in enumerate(weights)]
+    body = c_matrix_body([("q", Q), ("nm", N), ("r", R)], names, scalars=wt)
+    lines = ipow_helpers("\n".join(sdc + body))
+    lines += [
+        "static void sdc_(const double *x, const double *p, double *a, double *b)",
+        "{",
+        "    (void)x;",
+        "    (void)p;",
+        *sdc,
+        "}",
+        "",
+        "/* Q(x), N(x), R(x); 0, or i + 1 when the weight of output i is negative or not",
+        " * finite */",
+        "static int weights_(const double *x, const double *p, const double *c, double *q,",
+        "                    double *nm, double *r)",
+        "{",
+        "    (void)x;",
+        "    (void)p;",
+        "    (void)c;",
+    ]
+    if wt:
+        lines.append("    double " + ", ".join(name for name, _ in wt) + ";")
+    lines += body
+    for i in range(len(wt)):
+        lines += [
+            f"    if (!(wt{i} >= 0.0) || !isfinite(wt{i})) {{",
+            f"        return {i + 1};",
+            "    }",
+        ]
+    lines += ["    return 0;", "}"]
+    return "\n".join(lines)
+
+
+def _literal_list(values: list[float]) -> str:
+    return "{" + ", ".join(repr(float(v)) for v in (values or [0.0])) + "}"
+
+
+def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
+    """The C99 SDRE step of ``cost`` and its plant (``cost.plant``), as text.
+
+    Parameters
+    ----------
+    cost : SymbolicCost
+        The cost, bound to its :class:`~nlqr.SymbolicPlant`; the parameter values of
+        both become the defaults that ``nlqr_<name>_init`` writes into the state.
+    name : str
+        Model name: lower case letters, digits and ``_``, starting with a letter, at
+        most 40 characters.
+
+    Returns
+    -------
+    GeneratedC
+
+    Raises
+    ------
+    nlqr.InputError
+        A cost that is not a SymbolicCost, a plant that is not a SymbolicPlant, or a
+        bad ``name``.
+
+    Examples
+    --------
+    >>> from nlqr.plants import quarter_car_cost_definition
+    >>> code = generate_c(quarter_car_cost_definition(), name="quarter_car")
+    >>> code.prefix, code.n_states, code.n_inputs
+    ('nlqr_quarter_car', 4, 1)
+    >>> "int nlqr_quarter_car_step(" in code.header
+    True
+    """
+    if not isinstance(cost, SymbolicCost):
+        raise InputError(
+            f"cost: expected a SymbolicCost (C is generated from the symbolic model), "
+            f"found {type(cost).__name__}"
+        )
+    plant = cost.plant
+    if not isinstance(plant, SymbolicPlant):
+        raise InputError(f"cost.plant: expected a SymbolicPlant, found {type(plant).__name__}")
+    if not (isinstance(name, str) and _NAME.match(name)):
+        raise InputError(
+            "name: expected lower-case letters, digits and '_', starting with a letter, "
+            f"at most 40 characters, found {name!r}"
+        )
+    from .. import __version__
+
+    n, m = plant.n_states, plant.n_inputs
+    pvals = [float(v) for v in plant.param_values]
+    cvals = [float(v) for v in cost.param_values]
+    np_alloc, nc_alloc = max(len(pvals), 1), max(len(cvals), 1)
+    fields, size, offsets = _layout(n, m, np_alloc, nc_alloc)
+    prefix = f"nlqr_{name}"
+    upper = prefix.upper()
+    nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
+    subs = {
+        "@PREFIX@": prefix,
+        "@UPPER@": upper,
+        "@MODEL@": name,
+        "@VERSION@": __version__,
+    }
+    header = _header(plant, cost, prefix, upper, fields, size, nk)
+    source = resources.files("nlqr.codegen").joinpath("sdre_step.c.in").read_text()
+    source = source.replace("@MODEL_FUNCTIONS@", _model_functions(plant, cost))
+    source = source.replace("@PLANT_PARAMS@", _literal_list(pvals))
+    source = source.replace("@COST_PARAMS@", _literal_list(cvals))
+    for key, value in subs.items():
+        source = source.replace(key, value)
+        header = header.replace(key, value)
+    return GeneratedC(
+        name=name,
+        header=header,
+        source=source,
+        n_states=n,
+        n_inputs=m,
+        state_bytes=size,
+        offsets=offsets,
+        plant_params=plant.param_names,
+        cost_params=cost.param_names,
+    )
+
+
+def _header(
+    plant: SymbolicPlant,
+    cost: SymbolicCost,
+    prefix: str,
+    upper: str,
+    fields: list[str],
+    size: int,
+    nk: int,
+) -> str:
+    n, m = plant.n_states, plant.n_inputs
+    states = ", ".join(str(s) for s in plant.states)
+    inputs = ", ".join(str(s) for s in plant.inputs)
+    pnames = ", ".join(plant.param_names) or "none"
+    cnames = ", ".join(cost.param_names) or "none"
+    return f"""/* {prefix}.h: the SDRE step of the model "@MODEL@", generated by nlqr @VERSION@.
+ * Do not edit: regenerate with `nlqr codegen`.
+ *
+ * x = ({states}), u = ({inputs}).
+ * Plant parameters state.pp = ({pnames}); cost parameters state.cp = ({cnames}).
+ *
+ * Use: {prefix}_state s; {prefix}_init(&s); then at every sample
+ * {prefix}_step(&s, x, u, &diag) (diag may be NULL). {prefix}_reset(&s) forgets the
+ * warm start's history and the held gain (a new run), keeping the parameters.
+ * Returns {upper}_OK, or the CARE's status when this sample had no usable solution
+ * (then u = -K x with the last good gain K, zero before the first, and diag.fallback
+ * = 1), {upper}_INVALID_INPUT for non-finite matrices or R(x) not positive definite
+ * (diag.detail: 1 A, 2 B, 3 Q, 4 R, 5 N non-finite, 6 Q, 7 R asymmetric, 8 R not
+ * positive definite), or {upper}_WEIGHT_FAULT (diag.detail - 1 is the output whose
+ * weight is negative or not finite).
+ *
+ * Memory: everything is in {prefix}_state, {upper}_STATE_BYTES bytes; no heap, no
+ * static data but the parameter defaults; only <math.h>. The worst case is bounded:
+ * at most {upper}_MAX_ITER sign iterations per solve (two solves and 3 + 4
+ * Newton-Kleinman steps a sample at most).
+ */
+#ifndef {upper}_H
+#define {upper}_H
+
+#define {upper}_N {n}
+#define {upper}_M {m}
+#define {upper}_NK {nk}
+#define {upper}_NP_ALLOC {max(len(plant.param_names), 1)}
+#define {upper}_NC_ALLOC {max(len(cost.param_names), 1)}
+#define {upper}_MAX_ITER {MAX_ITER}
+#define {upper}_TOL {DEFAULT_TOL!r}
+#define {upper}_RES_TOL {DEFAULT_RESIDUAL_TOL!r}
+#define {upper}_STATE_BYTES {size}
+
+#define {upper}_OK 0
+#define {upper}_NOT_CONVERGED 1
+#define {upper}_NO_STABILIZING 2
+#define {upper}_SINGULAR 3
+#define {upper}_INVALID_INPUT 4
+#define {upper}_WEIGHT_FAULT 5
+
+typedef struct {{
+{chr(10).join(fields)}
+}} {prefix}_state;
+
+typedef struct {{
+    double residual; /* relative CARE residual of this sample's solution */
+    int status;      /* as returned */
+    int detail;      /* the fault's code (INVALID_INPUT, WEIGHT_FAULT) */
+    int iterations;  /* sign iterations, or Newton steps when warm */
+    int warm;        /* 1 when the warm start was accepted */
+    int fallback;    /* 1 when u used the held gain */
+}} {prefix}_diag;
+
+void {prefix}_init({prefix}_state *state);
+void {prefix}_reset({prefix}_state *state);
+int {prefix}_step({prefix}_state *state, const double x[{upper}_N], double u_out[{upper}_M],
+                  {prefix}_diag *diag_out);
+unsigned long {prefix}_state_size(void);
+
+#endif
+"""
+
+
+def write_c(code: GeneratedC, out: Path) -> tuple[Path, Path]:
+    """Write ``nlqr_<name>.h`` and ``nlqr_<name>.c`` into the directory ``out``.
+
+    Returns the two paths (header, source). The directory is created if needed.
+    """
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"out: cannot create the directory {str(out)!r} ({exc})") from exc
+    h = out / f"{code.prefix}.h"
+    c = out / f"{code.prefix}.c"
+    h.write_text(code.header)
+    c.write_text(code.source)
+    return h, c
