@@ -1,0 +1,194 @@
+"""The generated C step against the library, compiled with the system C compiler.
+
+The C step runs in the paper's bump closed loop (the same RK4 and zero-order hold as
+:func:`nlqr.simulate_compiled`, with the C step in place of the compiled one) and the
+control must agree with the library's at every sample to 1e-9, warm and cold, for the
+quarter car and the cart-pole. Random states go through both (hypothesis), and the
+gain is checked against scipy's CARE solver as an independent reference.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c
+from nlqr.codegen._build import STRICT_FLAGS
+from nlqr.exceptions import InputError
+from nlqr.plants import QuarterCar, sdw_cost
+from nlqr.roads import Bump
+from nlqr.simulation import simulate_compiled
+from nlqr.simulation._simulate import _grid
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc/gcc)")
+
+
+def _cart_pole_module():
+    spec = importlib.util.spec_from_file_location("cart_pole_example", EXAMPLES / "cart_pole.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["cart_pole_example"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+class Model:
+    """A model, its generated and compiled step, and its bump (or release) scenario."""
+
+    def __init__(self, cost, name, tmp, *, road, t_final, rate, x0):
+        self.cost = cost
+        self.plant = cost.plant
+        self.code = generate_c(cost, name=name)
+        self.lib = compile_shared(self.code, tmp / name)
+        self.road, self.t_final, self.rate, self.x0 = road, t_final, rate, x0
+
+    def library_run(self, warm):
+        return simulate_compiled(
+            self.plant, self.cost, self.road, t_final=self.t_final,
+            control_rate=self.rate, x0=self.x0, warm_start=warm,
+        )  # fmt: skip
+
+    def c_closed_loop(self, warm, substeps=10):
+        """The loop of simulate_compiled with the C step at every sample."""
+        kp = self.plant.kernel_plant()
+        x, samples, steps, h, wh = _grid(kp, self.road, self.t_final, self.rate, substeps, self.x0)
+        rhs, pp = kp.functions.rhs, kp.param_values
+        step = CStep(self.code, self.lib, warm=warm)
+        n = x.size
+        k1, k2, k3 = np.zeros(n), np.zeros(n), np.zeros(n)
+        us, xs_out, diags = [], [x.copy()], []
+        for s in range(samples):
+            u, diag = step(x)
+            us.append(u)
+            diags.append(diag)
+            for j in range(s * substeps, (s + 1) * substeps):
+                t = j * h
+                rhs(t, x, u, wh[2 * j], pp, k1)
+                xs = x + 0.5 * h * k1
+                rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
+                xs = x + 0.5 * h * k2
+                rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
+                xs = x + h * k3
+                k1 = k1 + 2.0 * k2 + 2.0 * k3
+                rhs(t + h, xs, u, wh[2 * j + 2], pp, k2)
+                x = x + (h / 6.0) * (k1 + k2)
+                k1 = np.zeros(n)
+                xs_out.append(x.copy())
+        return np.array(us), np.array(xs_out), diags
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("codegen")
+    car = QuarterCar()
+    cp = _cart_pole_module()
+    return {
+        "quarter_car": Model(sdw_cost(car), "quarter_car", tmp, road=Bump(a=0.055),
+                             t_final=2.0, rate=1000.0, x0=None),
+        "cart_pole": Model(cp.make_cost(), "cart_pole", tmp, road=None, t_final=10.0,
+                           rate=200.0, x0=[0.0, 0.0, 0.5, 0.0]),
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["quarter_car", "cart_pole"])
+@pytest.mark.parametrize("warm", [True, False], ids=["warm", "cold"])
+def test_closed_loop_agrees_with_simulate_compiled(models, name, warm):
+    """Every sample's control within 1e-9 of the library's, the C step in the loop."""
+    model = models[name]
+    res = model.library_run(warm)
+    u_c, x_c, diags = model.c_closed_loop(warm)
+    u_lib = res.u[::10][: u_c.shape[0]]
+    assert u_c.shape == u_lib.shape
+    assert np.max(np.abs(u_c - u_lib)) <= 1e-9
+    assert np.max(np.abs(x_c - res.x)) <= 1e-9 * max(1.0, np.max(np.abs(res.x)))
+    assert not any(d["fallback"] for d in diags) and res.fallbacks == 0
+    warm_c = np.array([d["warm"] for d in diags])
+    np.testing.assert_array_equal(warm_c, res.diagnostics["warm"])
+    assert warm_c.any() == warm  # the warm start is exercised, or not at all
+    assert all(d["status"] == 0 for d in diags)
+
+
+def _scipy_u(model, x):
+    """u = -K x from scipy's CARE solver on the library's A(x), B(x), Q, N, R."""
+    plant, cost = model.plant, model.cost
+    A, B = plant.A(x), plant.B(x)
+    Q, N, R = cost.matrices(x, A, B)
+    P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
+    return -np.linalg.solve(R, B.T @ P + N.T) @ x
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4),
+    st.sampled_from(["quarter_car", "cart_pole"]),
+)
+def test_random_states_cold_step(models, unit, name):
+    """A cold step at a random state: the library's first control to 1e-9, scipy's to 1e-6."""
+    model = models[name]
+    scale = [0.03, 0.5, 0.03, 0.5] if name == "quarter_car" else [1.0, 1.0, 1.2, 2.0]
+    x = np.array(unit) * np.array(scale)
+    step = CStep(model.code, model.lib, warm=False)
+    u_c, diag = step(x)
+    assert diag["status"] == 0 and not diag["fallback"]
+    res = simulate_compiled(
+        model.plant, model.cost, None, t_final=1.0 / model.rate, control_rate=model.rate,
+        x0=x, warm_start=False,
+    )  # fmt: skip
+    assert np.max(np.abs(u_c - res.u[0])) <= 1e-9
+    u_ref = _scipy_u(model, x)
+    assert np.max(np.abs(u_c - u_ref)) <= 1e-6 * max(1.0, np.max(np.abs(u_ref)))
+
+
+def test_faults_are_status_codes(models):
+    """A non-finite state is INVALID_INPUT (A non-finite), a negative weight WEIGHT_FAULT;
+    both hold the last good gain."""
+    model = models["quarter_car"]
+    step = CStep(model.code, model.lib)
+    x = np.array([0.01, 0.0, 0.0, 0.0])
+    u_good, diag = step(x)
+    assert diag["status"] == 0
+    u, diag = step(np.array([0.01, np.nan, 0.0, 0.0]))
+    assert diag["status"] == 4 and diag["detail"] == 1 and diag["fallback"]
+    step.params("cp")[model.code.cost_params.index("r")] = -1.0
+    u, diag = step(x)
+    assert diag["status"] == 5 and diag["detail"] == 3 and diag["fallback"]
+    np.testing.assert_array_equal(u, u_good)  # the held gain at the same state
+    step.reset()
+    u, diag = step(x)
+    assert diag["status"] == 5 and np.all(u == 0.0)  # nothing held after a reset
+
+
+@pytest.mark.parametrize("opt", [["-O0"], ["-O3", "-march=native"]])
+def test_compiles_alone_without_warnings(models, opt, tmp_path):
+    """The .c needs only its .h and <math.h>; no warning under the strict flags."""
+    for model in models.values():
+        code = model.code
+        (tmp_path / f"{code.prefix}.h").write_text(code.header)
+        (tmp_path / f"{code.prefix}.c").write_text(code.source)
+        proc = subprocess.run(
+            [find_compiler(), *STRICT_FLAGS, *opt, "-c", f"{code.prefix}.c"],
+            cwd=tmp_path, capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+        includes = [ln for ln in code.source.splitlines() if ln.startswith("#include")]
+        assert includes == ["#include <math.h>", f'#include "{code.prefix}.h"']
+        assert "malloc" not in code.source
+
+
+def test_bad_inputs_name_the_argument(models):
+    with pytest.raises(InputError, match="name"):
+        generate_c(models["quarter_car"].cost, name="Bad-Name")
+    with pytest.raises(InputError, match="SymbolicCost"):
+        generate_c(object(), name="x")  # type: ignore[arg-type]
