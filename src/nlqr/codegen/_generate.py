@@ -5,7 +5,9 @@ A(x) and B(x) from :class:`~nlqr.SymbolicPlant`, Q(x), N(x), R(x) and the weight
 from :class:`~nlqr.SymbolicCost`, printed by SymPy's C99 printer
 (:mod:`nlqr.codegen._printer`). The solver is the template ``sdre_step.c.in``, the
 library's compiled SDRE step written in C (see its header comment), specialised by
-compile-time sizes.
+compile-time sizes: the kernels of the sign iterations (``sized_lu.c.in``,
+``sized_sign.c.in``) are emitted once per matrix size they run at (2n, n and the
+Lyapunov system's n(n+1)/2), so every loop bound there is a constant.
 """
 
 from __future__ import annotations
@@ -234,7 +236,16 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
         "@VERSION@": __version__,
     }
     header = _header(plant, cost, prefix, upper, fields, size, nk)
-    source = resources.files("nlqr.codegen").joinpath("sdre_step.c.in").read_text()
+    templates = resources.files("nlqr.codegen")
+    source = templates.joinpath("sdre_step.c.in").read_text()
+    sized_lu = templates.joinpath("sized_lu.c.in").read_text()
+    sized_sign = templates.joinpath("sized_sign.c.in").read_text()
+    blocks = [(sized_lu, "N2_", "2n"), (sized_lu, "N_", "n")]
+    if n <= KRONECKER_MAX_N:
+        blocks.append((sized_lu, "NK_", "nk"))
+    blocks += [(sized_sign, "N2_", "2n"), (sized_sign, "N_", "n")]
+    sized = "\n".join(t.replace("@S@", size_).replace("@SFX@", sfx) for t, size_, sfx in blocks)
+    source = source.replace("@SIZED_KERNELS@", sized)
     source = source.replace("@MODEL_FUNCTIONS@", _model_functions(plant, cost))
     source = source.replace("@PLANT_PARAMS@", _literal_list(pvals))
     source = source.replace("@COST_PARAMS@", _literal_list(cvals))
