@@ -194,6 +194,8 @@ def main(argv: list[str] | None = None) -> dict:
     else:
         with tempfile.TemporaryDirectory() as tmp_name:
             out["cortex_m7"] = cortex_m7_report(code, Path(tmp_name))
+            unrolled = cortex_m7_report(code, Path(tmp_name), opt=["-O2"])
+            out["cortex_m7"]["text_with_unrolling"] = unrolled["text"]
         out["cortex_m7"]["estimate"] = _m7_cycle_estimate(
             code.n_states, iters_cold, out["newton_steps_warm_p50"]
         )

@@ -21,10 +21,12 @@ from ..exceptions import InputError
 from ._build import STRICT_FLAGS
 from ._generate import GeneratedC, write_c
 
-__all__ = ["CORTEX_M7_FLAGS", "cortex_m7_report", "find_arm_compiler"]
+__all__ = ["CORTEX_M7_FLAGS", "M7_DEFAULT_OPT", "cortex_m7_report", "find_arm_compiler"]
 
 CORTEX_M7_FLAGS = ("-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb")
 """Target flags: Cortex-M7 with the double-precision FPU, hard-float ABI, Thumb-2."""
+M7_DEFAULT_OPT = ("-O2", "-DNLQR_NO_UNROLL")
+"""Optimisation of the embedded build."""
 
 
 def find_arm_compiler() -> str | None:
@@ -76,10 +78,14 @@ def cortex_m7_report(
     code: GeneratedC,
     directory: Path,
     *,
-    opt: Sequence[str] = ("-O2",),
+    opt: Sequence[str] = M7_DEFAULT_OPT,
     compiler: str | None = None,
 ) -> dict[str, Any]:
     """Cross-compile ``code`` for a Cortex-M7 and report its sizes (bytes).
+
+    ``opt`` defaults to :data:`M7_DEFAULT_OPT`, ``-O2`` without the forced unrolling of
+    the size-specialised kernels (a sixth of the code; the unrolling is for the
+    desktop's vector units).
 
     Returns a dict: ``compiler`` (its version line), ``flags``, ``text`` (code and
     read-only data), ``data`` and ``bss`` (static memory), ``stack`` (the worst-case
