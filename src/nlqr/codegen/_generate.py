@@ -28,6 +28,11 @@ __all__ = ["GeneratedC", "generate_c", "write_c"]
 MAX_ITER = 100
 """Largest number of sign iterations per solve: the library's (``simulate_compiled``)."""
 
+FULL_UNROLL_MAX = 8
+"""Largest kernel size whose loop nests are unrolled whole (innermost loops always are):
+at 2n = 8 that made the quarter car's cold step 1.4x faster; at 2n = 16 it made the code
+17 times larger (470 KB) and took 40 s to compile."""
+
 _NAME = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
 
@@ -226,9 +231,9 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
     cvals = [float(v) for v in cost.param_values]
     np_alloc, nc_alloc = max(len(pvals), 1), max(len(cvals), 1)
     fields, size, offsets = _layout(n, m, np_alloc, nc_alloc)
+    nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
     prefix = f"nlqr_{name}"
     upper = prefix.upper()
-    nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
     subs = {
         "@PREFIX@": prefix,
         "@UPPER@": upper,
@@ -240,11 +245,16 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
     source = templates.joinpath("sdre_step.c.in").read_text()
     sized_lu = templates.joinpath("sized_lu.c.in").read_text()
     sized_sign = templates.joinpath("sized_sign.c.in").read_text()
-    blocks = [(sized_lu, "N2_", "2n"), (sized_lu, "N_", "n")]
+    blocks = [(sized_lu, "N2_", "2n", 2 * n), (sized_lu, "N_", "n", n)]
     if n <= KRONECKER_MAX_N:
-        blocks.append((sized_lu, "NK_", "nk"))
-    blocks += [(sized_sign, "N2_", "2n"), (sized_sign, "N_", "n")]
-    sized = "\n".join(t.replace("@S@", size_).replace("@SFX@", sfx) for t, size_, sfx in blocks)
+        blocks.append((sized_lu, "NK_", "nk", nk))
+    blocks += [(sized_sign, "N2_", "2n", 2 * n), (sized_sign, "N_", "n", n)]
+    sized = "\n".join(
+        t.replace("@S@", size_)
+        .replace("@SFX@", sfx)
+        .replace("UNROLL_OUTER_ ", "UNROLL_ " if value <= FULL_UNROLL_MAX else "")
+        for t, size_, sfx, value in blocks
+    )
     source = source.replace("@SIZED_KERNELS@", sized)
     source = source.replace("@MODEL_FUNCTIONS@", _model_functions(plant, cost))
     source = source.replace("@PLANT_PARAMS@", _literal_list(pvals))
