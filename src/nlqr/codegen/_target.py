@@ -84,7 +84,7 @@ def cortex_m7_report(
     """Cross-compile ``code`` for a Cortex-M7 and report its sizes (bytes).
 
     ``opt`` defaults to :data:`M7_DEFAULT_OPT`, ``-O2`` without the forced unrolling of
-    the size-specialised kernels (a sixth of the code; the unrolling is for the
+    the size-specialised kernels (a quarter of the code; the unrolling is for the
     desktop's vector units).
 
     Returns a dict: ``compiler`` (its version line), ``flags``, ``text`` (code and
