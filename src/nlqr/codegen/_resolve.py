@@ -44,9 +44,9 @@ def _as_cost(value: Any, spec: str) -> SymbolicCost:
     if isinstance(value, tuple) and len(value) == 2:
         plant, cost = value
         if isinstance(plant, SymbolicPlant) and isinstance(cost, SymbolicCost):
-            bound = cost.for_plant(plant)
-            assert isinstance(bound, SymbolicCost)  # for_plant keeps the type
-            return bound
+            bound = cost.for_plant(plant)  # raises unless the cost is this plant's
+            if isinstance(bound, SymbolicCost):  # for_plant keeps the type
+                return bound
     raise InputError(
         f"MODEL: {spec!r}: expected a SymbolicCost, a (SymbolicPlant, SymbolicCost) pair "
         f"or a function of no arguments returning one, found {type(value).__name__}"
