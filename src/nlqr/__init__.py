@@ -17,6 +17,7 @@ from .exceptions import (
     RiccatiError,
     SimulationError,
 )
+from .interop import to_control, to_control_plant
 from .model import (
     FunctionPlant,
     KernelCost,
@@ -94,4 +95,6 @@ __all__ = [
     "lqr",
     "solve_care",
     "solve_care_batch",
+    "to_control",
+    "to_control_plant",
 ]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg  # type: ignore[import-untyped]
@@ -17,6 +17,7 @@ from ..exceptions import (
 )
 from . import _accuracy, _sign
 from ._diagnose import diagnose
+from ._statespace import unpack_system
 from ._validate import as_matrix, as_problem, check_shapes, input_fault_message
 
 __all__ = ["CareSolution", "CareStatus", "care_residual", "lqr", "solve_care"]
@@ -154,10 +155,10 @@ def _check_options(
 
 
 def solve_care(
-    A: np.ndarray,
+    A: np.ndarray | Any,
     B: np.ndarray,
     Q: np.ndarray,
-    R: np.ndarray,
+    R: np.ndarray | None = None,
     N: np.ndarray | None = None,
     *,
     method: Method = "sign",
@@ -181,17 +182,22 @@ def solve_care(
     condition means that ``A - B R^-1 N'`` has no unobservable mode on the imaginary
     axis in ``Q - N R^-1 N'``. Detectability is not required.
 
+    Called as ``solve_care(A, B, Q, R[, N])`` or, as python-control's ``lqr`` is, with a
+    continuous-time ``control.StateSpace`` in place of A and B:
+    ``solve_care(sys, Q, R[, N])``; the system's A and B are used.
+
     Parameters
     ----------
-    A : array_like, shape (n, n)
-        State matrix.
+    A : array_like, shape (n, n), or control.StateSpace
+        State matrix, or a continuous-time python-control system (the arguments after
+        it then shift left by one).
     B : array_like, shape (n, m)
         Input matrix. A 1-D array is a column (m = 1) when it has n entries, a row when
         n = 1.
     Q : array_like, shape (n, n)
         Symmetric state weight.
     R : array_like, shape (m, m)
-        Symmetric positive definite input weight.
+        Symmetric positive definite input weight (required).
     N : array_like, shape (n, m), optional
         State-input cross weight (scipy calls it ``s``). Default zero. 1-D as for B.
     method : {"sign", "schur"}
@@ -229,7 +235,8 @@ def solve_care(
     nlqr.InputError
         (a ``ValueError``) Shapes that do not fit, non-finite or complex entries, Q or R
         not symmetric to relative tolerance ``1e-10`` in the 1-norm, R not positive
-        definite, options of the wrong type or range.
+        definite, options of the wrong type or range; R missing; a discrete-time or
+        non-state-space python-control system.
     nlqr.NoStabilizingSolutionError
         No stabilizing solution, and a test says why: the Hamiltonian has an eigenvalue
         with ``|Re lambda| <= sqrt(eps) |lambda|``, or the PBH test
@@ -298,6 +305,14 @@ def solve_care(
     >>> round(float(solve_care(-1.0, 1.0, 1.0, 1.0).P[0, 0]), 12)  # scalars: sqrt(2) - 1
     0.414213562373
     """
+    A, B, Q, R, N, discrete = unpack_system("solve_care", A, B, Q, R, N)
+    if discrete:
+        raise InputError(
+            "sys: expected a continuous-time system, found a discrete-time one; "
+            "solve_care solves the continuous-time equation: use nlqr.lqr(sys, Q, R) "
+            "(which solves the DARE for it, as python-control's lqr does) or "
+            "nlqr.solve_dare"
+        )
     tol_v = _check_options(method, tol, max_iter, residual_tol, refine, error_bound, min_accuracy)
     a, b, q, r, nmat, has_n = _prepare_inputs(A, B, Q, R, N)
     if method == "schur":
@@ -499,31 +514,45 @@ def care_residual(
 
 
 def lqr(
-    A: np.ndarray,
+    A: np.ndarray | Any,
     B: np.ndarray,
     Q: np.ndarray,
-    R: np.ndarray,
+    R: np.ndarray | None = None,
     N: np.ndarray | None = None,
     *,
     method: Method = "sign",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear quadratic regulator, in python-control's calling convention.
 
+    ``K, P, E = lqr(A, B, Q, R[, N])``, or ``lqr(sys, Q, R[, N])`` with ``sys`` a
+    ``control.StateSpace``, as python-control's ``lqr`` takes it. For a discrete-time
+    system (``sys.dt`` not 0 or None) the discrete-time regulator is returned, as
+    python-control's ``lqr`` then calls ``dlqr``: the DARE is solved by
+    :func:`nlqr.solve_dare` and E are the eigenvalues of the discrete closed loop.
+
     Parameters
     ----------
     A, B, Q, R, N : array_like
-        As for :func:`solve_care`.
+        As for :func:`solve_care`; ``A`` may be a ``control.StateSpace`` in place of
+        ``A, B``.
     method : {"sign", "schur"}
-        As for :func:`solve_care`.
+        As for :func:`solve_care` (continuous time only: a discrete-time system is
+        solved by doubling and takes ``"sign"``, the default).
 
     Returns
     -------
     K : ndarray, shape (m, n)
         State-feedback gain, ``u = -K x``.
     P : ndarray, shape (n, n)
-        Stabilizing CARE solution (python-control calls it ``S``).
+        Stabilizing CARE solution (python-control calls it ``S``); the DARE's for a
+        discrete-time system.
     E : ndarray of complex, shape (n,)
         Closed-loop eigenvalues, of ``A - B K``.
+
+    Raises
+    ------
+    nlqr.InputError, nlqr.RiccatiError
+        As for :func:`solve_care` (:func:`nlqr.solve_dare` in discrete time).
 
     Examples
     --------
@@ -531,5 +560,17 @@ def lqr(
     >>> round(float(K[0, 0]), 12)
     2.0
     """
-    sol = solve_care(A, B, Q, R, N, method=method)
-    return sol.K, sol.P, sol.closed_loop_eigs
+    A, B, Q, R, N, discrete = unpack_system("lqr", A, B, Q, R, N)
+    if not discrete:
+        sol = solve_care(A, B, Q, R, N, method=method)
+        return sol.K, sol.P, sol.closed_loop_eigs
+    if method != "sign":
+        raise InputError(
+            f"method: a discrete-time system is solved by doubling (method='sign'), "
+            f"found {method!r}"
+        )
+    from ._sampled import solve_dare  # here: _sampled imports this module
+
+    dsol = solve_dare(A, B, Q, R, N)
+    a = np.asarray(A, dtype=np.float64)
+    return dsol.K, dsol.P, np.linalg.eigvals(a - np.asarray(B, dtype=np.float64) @ dsol.K)
