@@ -532,7 +532,7 @@ class KernelCost:
         )
 
     def running(self, x: np.ndarray, u: np.ndarray, A: Any = None, B: Any = None) -> float:
-        """The running cost L(x, u) = sum_i W_i(x) |z_i(x, u)|^2."""
+        """The running cost L(x, u) = sum_i W_i(x) ||z_i(x, u)||^2."""
         return float(
             self.functions.running(
                 _vec(x, self._plant.n_states, "x"),

@@ -53,7 +53,7 @@ def barrier(xi: ArrayLike, limit: float) -> np.ndarray:
         \beta(\xi) = \frac{(\xi / L)^2}{1 - (\xi / L)^2}, \qquad |\xi| < L
 
     It is analytic inside the limit, behaves like (xi/L)^2 for small xi and tends to
-    infinity as |xi| -> L, so the weight it drives dominates just before bottoming
+    infinity as ``|xi| -> L``, so the weight it drives dominates just before bottoming
     without a dead-zone edge. Beyond the limit it is capped at 1e12.
 
     Parameters

@@ -397,7 +397,7 @@ def _safe(name: str) -> str:
 
 
 class SymbolicCost(KernelCost):
-    r"""A state-dependent quadratic cost from penalised outputs, J = int sum_i W_i(x) |z_i|^2.
+    r"""A state-dependent quadratic cost from penalised outputs, J = int sum_i W_i(x) ||z_i||^2.
 
     Each output z_i(x, u) must be affine in the inputs and vanish at the origin:
     z_i = c_i(x) + D_i(x) u with c_i(0) = 0. nlqr factors c_i(x) = C_i(x) x as it
