@@ -104,9 +104,12 @@ def test_bench_json_keys(tmp_path, capsys):
         "deadline_misses_100us",
         "sampled_step_us_p50",
         "preview_step_us_p50",
+        "nmpc_step_ms_p50",
+        "nmpc_over_sdre_preview_step",
     ):
         assert key in data
-    assert data["samples"] == 50
+    assert data["samples"] == data["nmpc_samples"] == 50
+    assert data["nmpc_failures"] == 0 and data["nmpc_step_ms_p50"] > 0
     assert data["sampled_fallbacks"] == data["preview_fallbacks"] == 0
     assert 0 < data["sdre_step_us_p50"] <= data["sdre_step_us_p99"] <= data["sdre_step_us_max"]
     captured = capsys.readouterr()

@@ -58,6 +58,33 @@ def test_sampled_design_attains_the_sampled_optimum(rate):
     assert continuous.J_inf > v_opt * (1 + 1e-6)
 
 
+def test_midpoint_design_equals_the_sampled_design_on_a_linear_plant():
+    """A(x) constant: the model frozen half a hold ahead is the same model, so the
+    re-solve changes nothing and the held-input optimum x0'Pd x0 is still attained."""
+    plant, cost = _oscillator()
+    x0 = np.array([1.0, -0.5])
+    kw = {"t_final": 8.0, "x0": x0, "control_rate": 20.0, "substeps": 100}
+    mid = simulate_compiled(plant, cost, design="sampled-midpoint", **kw)
+    sampled = simulate_compiled(plant, cost, design="sampled", **kw)
+    assert np.max(np.abs(mid.u - sampled.u)) <= 1e-10 * np.max(np.abs(sampled.u))
+    assert mid.J_inf == pytest.approx(_sampled_optimum(plant, cost, x0, 1.0 / 20.0), rel=1e-8)
+
+
+def test_midpoint_design_changes_the_gain_where_the_model_changes_within_a_hold():
+    """The quarter car's cubic damper: from a state of the 11 cm bump run (strut velocity
+    near 1 m/s) the re-frozen design applies a different force and regulates for less."""
+    car = QuarterCar()
+    cost = cw_cost(car)
+    bump = simulate_compiled(car, cost, Bump(a=0.055), t_final=0.06)
+    x0 = bump.x[-1]
+    kw = {"t_final": 1.0, "x0": x0}
+    mid = simulate_compiled(car, cost, design="sampled-midpoint", **kw)
+    sampled = simulate_compiled(car, cost, design="sampled", **kw)
+    assert mid.fallbacks == sampled.fallbacks == 0
+    assert abs(mid.u[0, 0] - sampled.u[0, 0]) > 1e-3 * abs(sampled.u[0, 0])
+    assert mid.J_inf < sampled.J_inf
+
+
 def test_sampled_design_python_equals_compiled():
     car = QuarterCar()
     cost = cw_cost(car)

@@ -66,7 +66,7 @@ def test_preview_rows(study: AuditStudy) -> None:
     """Every (cost, design, preview) run, none below the optimum with or without the tail."""
     pv = study.preview
     cfg = study.config
-    assert pv is not None and len(pv) == len(cfg.costs) * 2 * len(cfg.preview_times)
+    assert pv is not None and len(pv) == len(cfg.costs) * 3 * len(cfg.preview_times)
     assert (pv["ratio"] >= 1.0 - 1e-9).all() and (pv["ratio_inf"] >= 1.0 - 1e-9).all(), pv
     # the -preview controller of the optimality table is the table's sampled run at
     # config.preview when that length is in the table
@@ -109,6 +109,7 @@ def test_regulation_rows(study: AuditStudy) -> None:
     assert reg is not None and len(reg) == len(study.config.costs)
     assert (reg["ratio"] >= 1.0 - 1e-9).all(), reg
     assert (reg["ratio_sampled"] >= 1.0 - 1e-9).all(), reg  # no controller beats the optimum
+    assert (reg["ratio_midpoint"] >= 1.0 - 1e-9).all(), reg
     assert (reg["check_rel_diff"] <= 1e-8).all(), reg
 
 

@@ -74,8 +74,9 @@ def _paper_run() -> tuple[float, float]:
 @click.option("--duration", type=float, default=2.0, show_default=True, help="Simulated time, s.")
 @click.option("--no-python-loops", is_flag=True, help="Skip the Python loops (scipy, control).")
 @click.option("--no-paper", is_flag=True, help="Skip timing `nlqr paper` in a child process.")
+@click.option("--no-nmpc", is_flag=True, help="Skip timing the NMPC baseline (CasADi + IPOPT).")
 def bench_command(
-    json_path: Path | None, duration: float, no_python_loops: bool, no_paper: bool
+    json_path: Path | None, duration: float, no_python_loops: bool, no_paper: bool, no_nmpc: bool
 ) -> None:
     """Time the SDW quarter car's SDRE loop at 1 kHz over the 11 cm bump."""
     from tqdm import tqdm
@@ -86,7 +87,7 @@ def bench_command(
         raise InputError(f"--duration: expected > 0 s, found {duration!r}")
     if json_path is not None:
         _check_writable(json_path)  # before minutes of work, not after
-    settings = BenchSettings(duration=duration, python_loops=not no_python_loops)
+    settings = BenchSettings(duration=duration, python_loops=not no_python_loops, nmpc=not no_nmpc)
     total = bench_stages(settings) + (0 if no_paper else 1)
     with tqdm(total=total, desc="bench", unit="stage", file=sys.stderr, leave=False) as bar:
 
@@ -120,6 +121,13 @@ def bench_command(
         f"with it and {out['preview_s'] * 1e3:.0f} ms of road preview: "
         f"{out['preview_step_us_p50']:.1f} us"
     )
+    if "nmpc_step_ms_p50" in out:
+        echo(
+            f"NMPC baseline (CasADi + IPOPT, {out['nmpc_horizon_s'] * 1e3:.0f} ms horizon, road "
+            f"preview), {out['nmpc_samples']} samples: p50 {out['nmpc_step_ms_p50']:.2f} ms, "
+            f"max {out['nmpc_step_ms_max']:.2f} ms a step, "
+            f"{out['nmpc_over_sdre_preview_step']:.0f}x SDRE's step with preview"
+        )
     echo(
         f"deadline misses in the worst run: {out['deadline_misses_1ms']} over 1 ms, "
         f"{out['deadline_misses_100us']} over 100 us"

@@ -59,6 +59,10 @@ class BenchSettings:
         Also time the Python loop with scipy, python-control and nlqr as CARE solver.
     python_repeats : int
         Repeats of each Python loop (>= 1); the best is reported.
+    nmpc : bool
+        Also time the NMPC baseline of ``nlqr audit`` (CasADi + IPOPT at every sample,
+        100 ms horizon, the true road ahead, CW cost) over the first
+        min(``duration``, 0.2) s, beside SDRE with the same preview.
     """
 
     duration: float = 2.0
@@ -66,6 +70,7 @@ class BenchSettings:
     repeats: int = 5
     python_loops: bool = True
     python_repeats: int = 3
+    nmpc: bool = True
 
     def __post_init__(self) -> None:
         if not (self.duration > 0):
@@ -123,6 +128,39 @@ class _CareController(SDREController):
         return self._last_k, 0, np.nan, False
 
 
+def _nmpc_figures(car: QuarterCar, road: Bump, duration: float) -> dict[str, Any]:
+    """Per-sample solve time of the audit's NMPC with road preview over ``duration`` s."""
+    from .audit import AuditConfig
+    from .audit._config import make_cost
+    from .audit._extras import origin_P
+    from .audit._nmpc import run_nmpc
+    from .audit._ocp import HoldGrid
+
+    config = AuditConfig(car=car)
+    cost = make_cost("cw", config)
+    horizon = 100  # samples: 100 ms at 1 kHz, the audit's horizon
+    grid = HoldGrid(1000.0, 10, max(1, int(round(duration * 1000.0))))
+    sdre = simulate_compiled(car, cost, road, t_final=duration)
+    passive = simulate_compiled(car, cost, road, t_final=duration, controller="passive")
+    scales = (
+        np.maximum(np.max(np.abs(passive.x), axis=0), 1e-9),
+        np.array([max(float(np.max(np.abs(sdre.u))), 1.0)]),
+    )
+    from ..model._casadi import casadi_model
+
+    run = run_nmpc(
+        casadi_model(cost), grid, road.height, variant="preview", horizon=horizon,
+        terminal_P=origin_P(cost), scales=scales, J_scale=sdre.J * horizon / grid.intervals,
+    )  # fmt: skip
+    return {
+        "nmpc_samples": grid.intervals,
+        "nmpc_horizon_s": horizon / 1000.0,
+        "nmpc_step_ms_p50": 1e3 * float(np.median(run.solve_time)),
+        "nmpc_step_ms_max": 1e3 * float(np.max(run.solve_time)),
+        "nmpc_failures": run.failures,
+    }
+
+
 def _wall(fn: Callable[[], object], repeats: int, progress: Callable[[str], None]) -> float:
     best = np.inf
     for _ in range(repeats):
@@ -136,7 +174,7 @@ def _wall(fn: Callable[[], object], repeats: int, progress: Callable[[str], None
 def bench_stages(settings: BenchSettings) -> int:
     """How many times :func:`run_bench` calls its ``progress`` callback."""
     loops = 3 * settings.python_repeats if settings.python_loops else 0
-    return 2 + 5 * settings.repeats + loops
+    return 2 + 5 * settings.repeats + loops + int(settings.nmpc)
 
 
 def _no_progress(stage: str) -> None:
@@ -219,6 +257,12 @@ def run_bench(
         out[f"{key}_step_us_p50"] = min(step_runs)
         out[f"{key}_fallbacks"] = res.fallbacks
     out["preview_s"] = PREVIEW_S
+    if s.nmpc:
+        out.update(_nmpc_figures(car, road, min(s.duration, 0.2)))
+        out["nmpc_over_sdre_preview_step"] = (
+            1e3 * out["nmpc_step_ms_p50"] / out["preview_step_us_p50"]
+        )
+        progress("NMPC")
     if s.python_loops:
         cost = sdw_cost()
         solvers: dict[str, Callable[..., np.ndarray]] = {

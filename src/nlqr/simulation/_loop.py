@@ -91,7 +91,9 @@ class LoopSettings(NamedTuple):
     """How: RK4 step ``h`` (s), ``substeps`` per sample, ``active`` (SDRE, else u = 0),
     ``warm`` (warm start of the continuous design), ``timed`` (record step times),
     ``sampled`` (the sampled-data design: Van Loan and the DARE for the hold of
-    ``substeps * h`` s, instead of the CARE), ``preview`` (the road feed-forward is on),
+    ``substeps * h`` s, instead of the CARE), ``midpoint`` (with ``sampled``: re-freeze the
+    model half a hold ahead, :func:`_refreeze_midpoint`), ``preview`` (the road
+    feed-forward is on),
     ``preview_steps`` (samples of road preview; 0: the current road, held), and the
     solver's ``tol``, ``max_iter`` and ``res_tol``."""
 
@@ -101,6 +103,7 @@ class LoopSettings(NamedTuple):
     warm: bool
     timed: bool
     sampled: bool
+    midpoint: bool
     preview: bool
     preview_steps: int
     tol: float
@@ -133,6 +136,9 @@ class LoopBuffers(NamedTuple):
     dws: Any  # the sampled-data design's DareWorkspace
     e: np.ndarray  # (n, q) E(x)
     pws: Any  # the preview's PreviewWorkspace
+    xm: np.ndarray  # (n,) the state predicted half a hold ahead
+    wm: np.ndarray  # (q,) the disturbance of that prediction
+    u0: np.ndarray  # (m,) the control of that prediction
 
 
 class LoopOutput(NamedTuple):
@@ -157,7 +163,7 @@ def make_buffers(n: int, m: int, q: int) -> LoopBuffers:
         z((n, n)), z((n, m)), z((n, n)), z((n, m)), z((m, m)), z((n, n)), z((n, n)),
         z((n, n)), z((n, n)), z((m, n)), z((m, n)), z(m), z(n), z(n), z(n), z(n), z(n),
         z(2, dtype=np.int64), _sign.make_workspace(n, m), _dare.make_dare_workspace(n, m),
-        z((n, q)), make_preview_workspace(n, m, q),
+        z((n, q)), make_preview_workspace(n, m, q), z(n), z(q), z(m),
     )  # fmt: skip
 
 
@@ -233,6 +239,10 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             if status == _sign.INVALID_INPUT:
                 return INPUT_FAULT, s, detail
             out.warm[s] = used
+            if status == _sign.OK and settings.midpoint:
+                status, it, res = _refreeze_midpoint(
+                    sdc, rhs, weights, problem, settings, buf, s, s * sub * h, it, res
+                )
             if status == _sign.OK:
                 buf.k_last[:, :] = buf.k
                 have_last = True
@@ -273,6 +283,57 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             out.cost[j + 1] = cost
     out.u[out.u.shape[0] - 1, :] = u
     return COMPLETED, samples, 0
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _refreeze_midpoint(sdc, rhs, weights, problem, settings, buf, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Re-solve the sampled-data design with the model frozen half a hold ahead.
+
+    The state half a hold ahead is predicted by one RK4 step of the plant's own right-hand
+    side, with this sample's first control u0 = -K x and the disturbance the controller
+    knows: the previewed one at this sample, or zero. The model and weights are frozen
+    there, and the DARE is re-solved, warm-started from the first solution. The
+    resulting gain is applied to the measured state, so the design sees the model the
+    hold actually spends its time in; on the quarter car's cubic damper that matters
+    when the strut velocity changes within 1 ms. Returns ``(status, iterations, residual)``
+    of the two solves together; a failed re-solve is a failed sample.
+    """
+    n = buf.x.shape[0]
+    m = buf.u.shape[0]
+    x, xm, wm, u0 = buf.x, buf.xm, buf.wm, buf.u0
+    k1, k2, k3, xs = buf.k1, buf.k2, buf.k3, buf.xs
+    pp = problem.pp
+    for i in range(wm.shape[0]):
+        wm[i] = problem.w_preview[s, i] if settings.preview else 0.0
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc -= buf.k[i, j] * x[j]
+        u0[i] = acc
+    h = 0.5 * settings.substeps * settings.h
+    rhs(t, x, u0, wm, pp, k1)
+    for i in range(n):
+        xs[i] = x[i] + 0.5 * h * k1[i]
+    rhs(t + 0.5 * h, xs, u0, wm, pp, k2)
+    for i in range(n):
+        xs[i] = x[i] + 0.5 * h * k2[i]
+    rhs(t + 0.5 * h, xs, u0, wm, pp, k3)
+    for i in range(n):
+        xs[i] = x[i] + h * k3[i]
+        k1[i] = k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
+    rhs(t + h, xs, u0, wm, pp, k2)
+    for i in range(n):
+        xm[i] = x[i] + h / 6.0 * (k1[i] + k2[i])
+        if not np.isfinite(xm[i]):
+            return _sign.NOT_CONVERGED, it, res
+    sdc(xm, pp, buf.a, buf.b)
+    if weights(xm, pp, problem.cp, buf.a, buf.b, buf.q, buf.nm, buf.r) != 0:
+        return _sign.NOT_CONVERGED, it, res
+    status, _, it2, res2, _ = sdre_solve_sampled(
+        buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
+        settings.max_iter, settings.res_tol, True, buf.dws, buf.p, buf.k,
+    )  # fmt: skip
+    return status, it + it2, res2
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")

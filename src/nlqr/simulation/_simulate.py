@@ -23,7 +23,7 @@ from ._result import SimulationResult
 __all__ = ["simulate", "simulate_compiled"]
 
 OnFallback = Literal["warn", "raise", "ignore"]
-Design = Literal["continuous", "sampled"]
+Design = Literal["continuous", "sampled", "sampled-midpoint"]
 Disturbance = Road | Callable[[np.ndarray], Any] | None
 Cost = QuadraticCost | KernelCost
 
@@ -394,12 +394,17 @@ def simulate_compiled(
         As for :func:`simulate`.
     controller : {"sdre", "passive"}
         SDRE control with the cost's weights, or u = 0 (still scored with them).
-    design : {"continuous", "sampled"}
+    design : {"continuous", "sampled", "sampled-midpoint"}
         ``"continuous"`` (the seed's): the CARE of the frozen model at each sample.
         ``"sampled"``: the exact sampled-data design for the zero-order hold the loop
         applies: the frozen model and weights discretized over one period (Van Loan)
         and the DARE solved by doubling (:func:`nlqr.solve_dare`), warm-started
         by Newton-Hewer steps from the previous samples' solutions like the CARE.
+        ``"sampled-midpoint"``: the same, solved a second time with the model frozen
+        at the state predicted half a hold ahead (one RK4 step of the plant with the
+        first solve's control; warm-started from it), and that gain applied: about
+        twice the step time, for plants whose A(x) changes within a hold (the quarter
+        car's cubic damper on the 11 cm bump).
     preview : float or None
         Road preview, s (default None: the controller does not know the road). The
         SDRE gain is joined by the LQ feed-forward of the disturbance over the next
@@ -445,8 +450,10 @@ def simulate_compiled(
     _check_on_fallback(on_fallback)
     if controller not in ("sdre", "passive"):
         raise InputError(f"controller: expected 'sdre' or 'passive', found {controller!r}")
-    if design not in ("continuous", "sampled"):
-        raise InputError(f"design: expected 'continuous' or 'sampled', found {design!r}")
+    if design not in ("continuous", "sampled", "sampled-midpoint"):
+        raise InputError(
+            f"design: expected 'continuous', 'sampled' or 'sampled-midpoint', found {design!r}"
+        )
     kp = plant.kernel_plant()
     if kp is None:
         raise InputError(
@@ -471,8 +478,8 @@ def simulate_compiled(
     problem = _loop.LoopProblem(kp.param_values, cost.param_values, x, w_half, w_preview)
     settings = _loop.LoopSettings(
         h, substeps, controller == "sdre", bool(warm_start), bool(timed),
-        design == "sampled", preview is not None, preview_steps, DEFAULT_TOL, 100,
-        DEFAULT_RESIDUAL_TOL,
+        design != "continuous", design == "sampled-midpoint", preview is not None,
+        preview_steps, DEFAULT_TOL, 100, DEFAULT_RESIDUAL_TOL,
     )  # fmt: skip
     stop, sample, detail = _loop.loop_for(kp, cost)(problem, settings, buf, out)
     t_stop = sample * substeps * h
@@ -513,7 +520,7 @@ def simulate_compiled(
             cost,
             out.x[-1],
             active=controller == "sdre",
-            period=substeps * h if design == "sampled" else None,
+            period=substeps * h if design != "continuous" else None,
         ),  # fmt: skip
         diagnostics=diagnostics,
         dt=h,

@@ -128,7 +128,8 @@ def preview_table(
 ) -> pd.DataFrame | None:
     """SDRE with road preview against the optimum, on the largest bump.
 
-    For each cost, design (the seed's continuous one and the sampled-data one) and
+    For each cost, design (the seed's continuous one, the sampled-data one, and the
+    sampled-data one re-frozen half a hold ahead) and
     preview length of ``config.preview_times``: J / J_opt over the window, J_inf /
     J_opt_inf with the tail x_N'P x_N added to both, and the peaks of body acceleration,
     rattlespace and force. J_opt and J_opt_inf are read from the optimality rows of
@@ -152,7 +153,7 @@ def preview_table(
         J_opt, J_opt_inf = ref[0]["J_opt"], ref[0]["J_opt_inf"]
         cost = make_cost(cost_name, config)
         P = origin_P(cost)
-        for design in ("continuous", "sampled"):
+        for design in ("continuous", "sampled", "sampled-midpoint"):
             for t_p in config.preview_times:
                 res = simulate_compiled(
                     config.car, cost, road, t_final=config.duration,
@@ -199,10 +200,11 @@ def regulation_table(config: AuditConfig, tick: OnTask) -> pd.DataFrame:
     -------
     pandas.DataFrame
         Columns ``a, t0, cost, rate_hz, J_sdre, J_opt, ratio, J_sampled, ratio_sampled,
-        check_rel_diff, terminal_cost, status, seconds``; ``ratio`` is the seed's
-        continuous design, ``ratio_sampled`` the sampled-data design
-        (``design="sampled"``); ``check_rel_diff`` compares the CasADi objective of the
-        SDRE force sequence with nlqr's J.
+        J_midpoint, ratio_midpoint, check_rel_diff, terminal_cost, status, seconds``;
+        ``ratio`` is the seed's continuous design, ``ratio_sampled`` the sampled-data
+        design (``design="sampled"``), ``ratio_midpoint`` the sampled-data design
+        re-frozen half a hold ahead (``design="sampled-midpoint"``); ``check_rel_diff``
+        compares the CasADi objective of the SDRE force sequence with nlqr's J.
     """
     rk4_rate = config.control_rate * config.substeps
     rows = []
@@ -247,6 +249,11 @@ def _regulate(
         substeps=sub, x0=x0, controller="sdre", design="sampled",
     )  # fmt: skip
     J_sampled = sampled.J + (0.0 if P is None else float(sampled.x[-1] @ P @ sampled.x[-1]))
+    mid = simulate_compiled(
+        config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
+        substeps=sub, x0=x0, controller="sdre", design="sampled-midpoint",
+    )  # fmt: skip
+    J_mid = mid.J + (0.0 if P is None else float(mid.x[-1] @ P @ mid.x[-1]))
     grid = HoldGrid(rate, sub, n_int)
     step = interval_function(model, grid)
     w = stage_samples(None, grid, 1)
@@ -267,6 +274,8 @@ def _regulate(
         "ratio": J_sdre / sol.J,
         "J_sampled": J_sampled,
         "ratio_sampled": J_sampled / sol.J,
+        "J_midpoint": J_mid,
+        "ratio_midpoint": J_mid / sol.J,
         "check_rel_diff": abs(J_cas / res.J - 1.0),
         "terminal_cost": "x'Px (CARE at 0)" if P is not None else "none",
         "status": sol.status,

@@ -212,7 +212,9 @@ def _summary(study: AuditStudy) -> list[str]:
                 f"- Regulation from the bump states, no road, {rate:g} Hz hold: "
                 f"{cost.upper()} SDRE costs {_range(grp['ratio'])} the optimum at the same "
                 f"hold rate with the seed's continuous design, {_range(grp['ratio_sampled'])} "
-                'with the sampled-data design (`design="sampled"`).'
+                'with the sampled-data design (`design="sampled"`), '
+                f"{_range(grp['ratio_midpoint'])} with it re-frozen half a hold ahead "
+                '(`design="sampled-midpoint"`).'
             )
     con = study.constrained
     if con is not None and len(con):
@@ -289,7 +291,9 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
             "### Regulation (no road)", "",
             "From the state of each cost's SDRE closed loop at t0 on each bump, then with "
             "no road: the SDRE controller (`ratio`: the seed's continuous design; "
-            "`ratio_sampled`: the sampled-data design) against the optimum at the same hold "
+            "`ratio_sampled`: the sampled-data design; `ratio_midpoint`: the sampled-data "
+            "design re-frozen at the state predicted half a hold ahead) against the "
+            "optimum at the same hold "
             "rate, RK4 at the same step, "
             f"over {study.config.regulation_duration:g} s plus the terminal cost x'Px of "
             "the CARE at the origin (both):", "",
@@ -301,7 +305,7 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
             "SDRE with the LQ feed-forward of the previewed road, for each design and "
             "preview length (0: the current road height, held; the road is held at its "
             "last previewed value beyond the preview). The continuous design uses the "
-            "continuous-time feed-forward; the sampled-data design the exact discrete-time "
+            "continuous-time feed-forward; the sampled-data designs the exact discrete-time "
             "one for the hold, with the road's effect on the cost within each hold. The "
             "bump starts at t = 0, so no preview gives any lead time before it.", "",
             _md(study.preview), "",

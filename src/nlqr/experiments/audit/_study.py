@@ -128,7 +128,7 @@ def count_tasks(config: AuditConfig) -> int:
     n_bumps, n_costs = len(config.bump_a), len(config.costs)
     scored = sum(_scored_with(c, k) for c in config.controllers for k in config.costs)
     n = n_bumps * (scored + n_costs * (len(config.guesses) + 1))
-    n += len(config.costs) * len(config.preview_times) * 2
+    n += len(config.costs) * len(config.preview_times) * 3
     if config.constrained:
         n += 2
     if config.nmpc:
