@@ -455,3 +455,24 @@ def test_a_fresh_process_loads_the_loop_from_the_cache(tmp_path):
     assert runs[0][2] == runs[1][2] and runs[0][2] > 0
     generated = [p.name for p in (tmp_path / "cache").iterdir() if p.suffix == ".py"]
     assert any(name.startswith("loop_") for name in generated)
+
+
+def test_true_dynamics_differ_from_the_design_model() -> None:
+    """``true_f``: the rhs kernel evaluates it, A(x) and B(x) come from the smooth f."""
+    import sympy as sp
+
+    from nlqr import SymbolicPlant
+
+    x, u = sp.symbols("x u", real=True)
+    lim = sp.Symbol("lim", positive=True)
+    plant = SymbolicPlant(
+        states=[x], inputs=[u], f=[-x + u], true_f=[-x + sp.Min(sp.Max(u, -lim), lim)],
+        params={lim: 2.0}, name="clipped",
+    )  # fmt: skip
+    assert plant.A(np.array([0.3]))[0, 0] == -1.0 and plant.B(np.zeros(1))[0, 0] == 1.0
+    assert plant.rhs(0.0, np.array([0.5]), np.array([10.0]), np.zeros(0))[0] == -0.5 + 2.0
+    assert plant.rhs(0.0, np.array([0.5]), np.array([-1.0]), np.zeros(0))[0] == -1.5
+    with pytest.raises(InputError, match="true_f"):
+        SymbolicPlant(states=[x], inputs=[u], f=[-x + u], true_f=[-x + u + 1])
+    with pytest.raises(InputError, match="true_f: expected 1"):
+        SymbolicPlant(states=[x], inputs=[u], f=[-x + u], true_f=[u, u])

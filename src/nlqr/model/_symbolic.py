@@ -155,14 +155,17 @@ def _split_affine(
     return fm.xreplace({s: 0 for s in us + ws}), G, E
 
 
-def _check_equilibrium(F: sp.Matrix, xs: tuple[sp.Symbol, ...], pmap: dict) -> None:
+def _check_equilibrium(
+    F: sp.Matrix, xs: tuple[sp.Symbol, ...], pmap: dict, label: str = "f"
+) -> None:
     """InputError unless F(0) = 0 with the parameter values."""
     for i, v in enumerate(F.xreplace({x: 0 for x in xs}).xreplace(pmap)):
         val = complex(sp.N(v))
         if val != 0:
             raise InputError(
-                f"f: f(0, 0, 0) != 0 (f[{i}] = {val.real:.6g} at the origin); the origin "
-                "must be an equilibrium: shift the states to the operating point"
+                f"{label}: {label}(0, 0, 0) != 0 ({label}[{i}] = {val.real:.6g} at the "
+                "origin); the origin must be an equilibrium: shift the states to the "
+                "operating point"
             )
 
 
@@ -197,12 +200,19 @@ class SymbolicPlant(KernelPlant):
     states : sequence of sympy.Symbol, length n
     inputs : sequence of sympy.Symbol, length m
     f : sequence of n expressions
-        The true dynamics, affine in the inputs and the disturbances.
+        The design dynamics, affine in the inputs and the disturbances: A(x), B(x) and
+        E(x) come from them, and they are the true dynamics unless ``true_f`` is given.
     disturbances : sequence of sympy.Symbol, length q, optional
         Disturbance inputs w (a road height, a wind force); default none.
     params : mapping of sympy.Symbol (or name) to float, optional
         Parameter values. They are passed to the kernels at run time, so
         :meth:`with_params` does not regenerate or recompile anything.
+    true_f : sequence of n expressions, optional
+        The true dynamics, where they differ from the design model ``f`` (an actuator
+        that saturates, a tyre that cannot pull): the ``rhs`` kernel, hence every
+        simulation, evaluates them, while the controller's A(x), B(x), E(x) still come
+        from ``f``. They may use ``Min``, ``Max``, ``Abs`` and ``Piecewise`` and need not
+        be affine in the inputs; the origin must be an equilibrium of them too.
     A : sympy.Matrix (n, n), optional
         Your own SDC factorization; checked symbolically (A x == F).
     outputs : mapping of str to expression, optional
@@ -241,6 +251,7 @@ class SymbolicPlant(KernelPlant):
         f: Sequence[Any],
         disturbances: Sequence[sp.Symbol] = (),
         params: Mapping[Any, float] | None = None,
+        true_f: Sequence[Any] | None = None,
         A: Any = None,
         outputs: Mapping[str, Any] | None = None,
         name: str = "plant",
@@ -260,10 +271,22 @@ class SymbolicPlant(KernelPlant):
             raise InputError(
                 f"quadrature_nodes: expected an integer in 1..64, found {quadrature_nodes!r}"
             )
-        pool: set[sp.Symbol] = set().union(*(e.free_symbols for e in fs)) - set(xs + us + ws)
+        if isinstance(true_f, sp.MatrixBase):
+            true_f = list(true_f)
+        ts = None if true_f is None else [_expr(f"true_f[{i}]", e) for i, e in enumerate(true_f)]
+        if ts is not None and len(ts) != len(xs):
+            raise InputError(
+                f"true_f: expected {len(xs)} expressions (one per state), found {len(ts)}"
+            )
+        pool: set[sp.Symbol] = set().union(*(e.free_symbols for e in fs + (ts or [])))
+        pool -= set(xs + us + ws)
         pmap = _param_map("params", params, pool)
         known = set(xs) | set(us) | set(ws) | set(pmap)
         _check_known("f", fs, known)
+        if ts is not None:
+            _check_known("true_f", ts, known)
+            at_rest = sp.Matrix(ts).xreplace({s: 0 for s in us + ws})
+            _check_equilibrium(at_rest, xs, pmap, "true_f")
         out_exprs = {str(k): _expr(f"outputs[{k!r}]", v) for k, v in (outputs or {}).items()}
         _check_known("outputs", out_exprs.values(), known)
 
@@ -279,6 +302,7 @@ class SymbolicPlant(KernelPlant):
         self._xs, self._us, self._ws = xs, us, ws
         self._params = tuple(pmap)
         self._f, self._G, self._E, self._A = fm, G, E, A_sym
+        self._true = None if ts is None else sp.Matrix(ts)
         self._out = out_exprs
         self._exact = exact
         self._name = str(name)
@@ -313,6 +337,11 @@ class SymbolicPlant(KernelPlant):
     def f_symbolic(self) -> sp.Matrix:
         """f(x, u, w) (n, 1)."""
         return self._f
+
+    @property
+    def true_f_symbolic(self) -> sp.Matrix:
+        """The true dynamics the simulations integrate (n, 1): ``true_f``, else f."""
+        return self._f if self._true is None else self._true
 
     @property
     def A_symbolic(self) -> sp.Matrix:
@@ -379,7 +408,9 @@ class SymbolicPlant(KernelPlant):
         blocks = {
             "sdc(x, p, a, b)": matrix_body([("a", self._A), ("b", self._G)], names),
             "dist(x, p, e)": matrix_body([("e", self._E)], names),
-            "rhs(t, x, u, w, p, out)": matrix_body([("out", self._f)], names, vectors=vec),
+            "rhs(t, x, u, w, p, out)": matrix_body(
+                [("out", self.true_f_symbolic)], names, vectors=vec
+            ),
             "outputs(x, u, w, p, out)": matrix_body([("out", out)], names, vectors=vec),
         }
         src = module_header()

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field, fields
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
@@ -24,6 +25,7 @@ from ..model import (
     dead_zone_quartic,
     dead_zone_quartic_expr,
 )
+from ..roads import Road
 
 __all__ = [
     "GRAVITY",
@@ -42,11 +44,23 @@ GRAVITY = 9.81
 """m/s^2, for the static tyre load."""
 
 
+ROAD_LEAK = 0.1
+"""rad/s: the design model's road state zr' = -ROAD_LEAK zr + d' (see :class:`QuarterCar`)."""
+
+
 @functools.cache
-def quarter_car_definition() -> SymbolicPlant:
+def quarter_car_definition(
+    *, lag: bool = False, limited: bool = False, unilateral: bool = False
+) -> SymbolicPlant:
     """The quarter car as a :class:`~nlqr.SymbolicPlant` (parameters: the seed's [7]).
 
-    States y1, y1', y2, y2' (m, m/s), input f (N), disturbance d (road height, m).
+    With no option (the seed's car): states y1, y1', y2, y2' (m, m/s), input f (N),
+    disturbance d (road height, m). With any option (the realistic car, see
+    :class:`QuarterCar`): states y1, y1', y2, y2', zr (the road height, m) and, with
+    ``lag``, fa (the actuator force, N); input f, the commanded force (N); disturbances
+    d and d' (road height, m, and its rate, m/s). The saturation (``limited``) and the
+    unilateral tyre are in the true dynamics only (``true_f``); the design model the
+    SDRE factors is smooth.
     """
     y1, v1, y2, v2 = sp.symbols("y1 v1 y2 v2", real=True)
     f, d = sp.symbols("f d", real=True)
@@ -54,28 +68,81 @@ def quarter_car_definition() -> SymbolicPlant:
     c1, c2 = sp.symbols("c1 c2", nonnegative=True)
     xi = v1 - v2
     strut = k1 * (y1 - y2) + c1 * xi + c2 * xi**3  # force on the body, downward
-    accel = (-strut + f) / m1
-    dynamics = [v1, accel, v2, (strut - k2 * (y2 - d) - f) / m2]  # seed eq. (10): m2, not m1
+    params = {m1: 290.0, m2: 59.0, k1: 16812.0, k2: 190000.0, c1: 1000.0, c2: 1000.0}
+    if not (lag or limited or unilateral):
+        accel = (-strut + f) / m1
+        dynamics = [v1, accel, v2, (strut - k2 * (y2 - d) - f) / m2]  # seed eq. (10): m2
+        return SymbolicPlant(
+            states=[y1, v1, y2, v2],
+            inputs=[f],
+            disturbances=[d],
+            f=dynamics,
+            params=params,
+            outputs={
+                "body_acceleration": accel,
+                "rattlespace": y1 - y2,
+                "tyre_deflection": y2 - d,
+                "strut_velocity": xi,
+                "sprung": y1,
+                "unsprung": y2,
+            },
+            name="quarter_car",
+        )
+    zr, fa, dv = sp.symbols("zr fa dv", real=True)
+    g, f_max, tau = sp.symbols("g f_max tau", positive=True)
+    params[g] = GRAVITY
+    states = [y1, v1, y2, v2, zr]
+    sat = sp.Min(sp.Max(f, -f_max), f_max) if limited else f
+    if lag:
+        params[tau] = 1.0 / 30.0
+        states.append(fa)
+        force, true_force = fa, fa
+    else:
+        force, true_force = f, sat
+    if limited:
+        params[f_max] = 3500.0
+    static = (m1 + m2) * g
+    tyre = k2 * (y2 - zr)  # design: a linear tyre on the road state
+    true_tyre = sp.Min(k2 * (y2 - d), static) if unilateral else k2 * (y2 - d)
+    design = [v1, (-strut + force) / m1, v2, (strut - tyre - force) / m2, -ROAD_LEAK * zr + dv]
+    true = [v1, (-strut + true_force) / m1, v2, (strut - true_tyre - true_force) / m2, dv]
+    true[4] += ROAD_LEAK * (d - zr)  # keeps zr = d in the true plant (zr(0) = d(0))
+    if lag:
+        design.append((f - fa) / tau)
+        true.append((sat - fa) / tau)
+    name = "quarter_car_real" + "".join(
+        tag for tag, on in (("_lag", lag), ("_sat", limited), ("_uni", unilateral)) if on
+    )
     return SymbolicPlant(
-        states=[y1, v1, y2, v2],
+        states=states,
         inputs=[f],
-        disturbances=[d],
-        f=dynamics,
-        params={m1: 290.0, m2: 59.0, k1: 16812.0, k2: 190000.0, c1: 1000.0, c2: 1000.0},
+        disturbances=[d, dv],
+        f=design,
+        true_f=true,
+        params=params,
         outputs={
-            "body_acceleration": accel,
+            "body_acceleration": true[1],
             "rattlespace": y1 - y2,
             "tyre_deflection": y2 - d,
             "strut_velocity": xi,
             "sprung": y1,
             "unsprung": y2,
+            "actuator_force": true_force,
+            "contact_force": static - true_tyre,
         },
-        name="quarter_car",
+        name=name,
     )
 
 
 @functools.cache
-def quarter_car_cost_definition() -> SymbolicCost:
+def quarter_car_cost_definition(
+    *,
+    lag: bool = False,
+    limited: bool = False,
+    unilateral: bool = False,
+    road_holding: bool = False,
+    force_aware: bool = False,
+) -> SymbolicCost:
     r"""The seed's cost family, eq. (11)-(12), with CW and SDW as parameter choices.
 
     .. math::
@@ -85,23 +152,60 @@ def quarter_car_cost_definition() -> SymbolicCost:
 
     The body acceleration is y1'' = Ca(x) x + Da f with Ca the second row of A(x)
     and Da the second entry of B: the cross term N = q_a Ca'Da and R = q_a Da^2 + r.
+
+    The first three flags choose the plant (:func:`quarter_car_definition`). Two terms
+    are added on request, for the realistic car only:
+
+    * ``road_holding``: the dynamic tyre load ratio z_t = k2 (y2 - zr) / F_s, with the
+      weight q_t + q_t_peak psi(z_t, theta_t, delta_t) that rises as the tyre nears
+      lift-off (psi one-sided: max(z_t - theta_t, 0)^4 / delta_t^4; z_t = 1 is lift-off);
+    * ``force_aware`` (needs ``lag``): the force weight becomes
+      r (1 + r_peak psi(fa / f_max, theta_f, delta_f)), which grows as the actuator force
+      nears its limit.
     """
-    plant = quarter_car_definition()
-    y1, _, y2, _ = plant.states
+    plant = quarter_car_definition(lag=lag, limited=limited, unilateral=unilateral)
+    y1, _, y2 = plant.states[:3]
     (f,) = plant.inputs
     q_a, q_r, q_r_peak, theta, delta, r = sp.symbols("q_a q_r q_r_peak theta delta r")
     rattle = y1 - y2
+    outputs: dict[str, sp.Expr] = {
+        "body_acceleration": plant.f_symbolic[1], "rattlespace": rattle, "force": f
+    }  # fmt: skip
+    weights: dict[str, sp.Expr] = {
+        "body_acceleration": q_a,
+        "rattlespace": q_r + q_r_peak * dead_zone_quartic_expr(rattle, theta, delta),
+        "force": r,
+    }
+    params = {q_a: 1e4, q_r: 1e3, q_r_peak: 0.0, theta: 0.02, delta: 0.001, r: 1e-4}
+    realistic = lag or limited or unilateral
+    if (road_holding or force_aware) and not realistic:
+        raise InputError(
+            "road_holding, force_aware: need the realistic car (an actuator limit, a lag "
+            "or a unilateral tyre), whose state has the road height"
+        )
+    if force_aware and not lag:
+        raise InputError("force_aware: needs the actuator lag (its force state)")
+    if road_holding:
+        zr = plant.states[4]
+        k2 = _param(plant, "k2")
+        q_t, q_t_peak, theta_t, delta_t, f_s = sp.symbols("q_t q_t_peak theta_t delta_t f_s")
+        z_t = k2 * (y2 - zr) / f_s
+        outputs["tyre_load"] = z_t
+        weights["tyre_load"] = q_t + q_t_peak * sp.Max(z_t - theta_t, 0) ** 4 / delta_t**4
+        params.update({q_t: 0.0, q_t_peak: 0.0, theta_t: 0.5, delta_t: 0.25, f_s: 3424.0})
+    if force_aware:
+        fa = plant.states[5]
+        r_peak, theta_f, delta_f = sp.symbols("r_peak theta_f delta_f")
+        psi_f = sp.Max(sp.Abs(fa / _param(plant, "f_max")) - theta_f, 0) ** 4 / delta_f**4
+        weights["force"] = r * (1 + r_peak * psi_f)
+        params.update({r_peak: 0.0, theta_f: 0.5, delta_f: 0.25})
     return SymbolicCost(
-        plant,
-        outputs={"body_acceleration": plant.f_symbolic[1], "rattlespace": rattle, "force": f},
-        weights={
-            "body_acceleration": q_a,
-            "rattlespace": q_r + q_r_peak * dead_zone_quartic_expr(rattle, theta, delta),
-            "force": r,
-        },
-        params={q_a: 1e4, q_r: 1e3, q_r_peak: 0.0, theta: 0.02, delta: 0.001, r: 1e-4},
-        name="quarter_car_cost",
+        plant, outputs=outputs, weights=weights, params=params, name="quarter_car_cost"
     )
+
+
+def _param(plant: SymbolicPlant, name: str) -> sp.Symbol:
+    return next(p for p in plant.param_symbols if str(p) == name)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -131,6 +235,21 @@ class QuarterCar(SDCPlant):
         damper whose cubic force adds 25 % to the linear one at 0.5 m/s and equals it
         at 1 m/s, the top of the range of strut velocities on the seed's bumps (the
         11 cm bump drives the road at up to 1.4 m/s). This is nlqr's choice, not the seed's.
+    f_max : float or None
+        Actuator force limit, N (None: no limit, the seed's ideal actuator). The true
+        plant applies clip(f, -f_max, f_max); the SDRE design does not see the clip.
+        3500 N is a few kN as in the hydraulic actuator of Lin & Kanellakopoulos (1997),
+        about the static wheel load (3424 N).
+    actuator_tau : float
+        Time constant of the first-order force lag fa' = (clip(f) - fa) / tau, s (0: no
+        lag, the seed's "negligible actuator dynamics"). 1/30 s is the spool-valve lag
+        of a hydraulic quarter-car actuator. With a lag, fa is a state (the sixth) and
+        ``u = f`` is the commanded force.
+    unilateral_tyre : bool
+        The tyre can push but not pull: its dynamic force is k2 (d - y2) but never below
+        minus the static load (m1 + m2) g, so the contact force is max(F_s - k2 (y2 - d), 0)
+        and the wheel flies when it would be negative (default False: the seed's linear
+        tyre, which keeps pulling the wheel down while it is off the road).
 
     Notes
     -----
@@ -144,6 +263,16 @@ class QuarterCar(SDCPlant):
 
     The mean-value SDC factorization gives the cubic force as (c2 xi^2) xi, so the
     damping entries of A(x) carry c1 + c2 xi^2; B is constant.
+
+    **The realistic car.** With any of ``f_max``, ``actuator_tau`` or ``unilateral_tyre``
+    the state is ``(y1, y1', y2, y2', zr[, fa])`` and the disturbance ``w = (d, d')``
+    (road height, m, and rate, m/s; :meth:`road_input` makes it from a road). The road
+    state zr integrates d' (zr = d in the true plant), so the design model can penalise
+    the true tyre deflection y2 - zr: its design dynamics are zr' = -0.1 zr + d', a slow
+    leak that keeps the (uncontrollable) road mode stable so that every frozen LQ
+    problem is stabilizable. The clip and the unilateral tyre are in the true dynamics
+    only (:attr:`SymbolicPlant.true_f_symbolic`); the SDRE designs on the smooth model.
+    Outputs add ``actuator_force`` (the force applied, N) and ``contact_force`` (N).
 
     Examples
     --------
@@ -160,6 +289,9 @@ class QuarterCar(SDCPlant):
     k2: float = 190000.0
     c1: float = 1000.0
     c2: float = 1000.0
+    f_max: float | None = None
+    actuator_tau: float = 0.0
+    unilateral_tyre: bool = False
     n_states: int = field(default=4, init=False, repr=False)
     n_inputs: int = field(default=1, init=False, repr=False)
     n_disturbances: int = field(default=1, init=False, repr=False)
@@ -173,6 +305,49 @@ class QuarterCar(SDCPlant):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise InputError(f"{name}: expected a finite number >= 0, found {v!r}")
+        fm = self.f_max
+        if fm is not None and not (
+            isinstance(fm, int | float) and not isinstance(fm, bool) and math.isfinite(fm)
+            and fm > 0
+        ):  # fmt: skip
+            raise InputError(f"f_max: expected None or a finite force > 0 N, found {fm!r}")
+        tau = self.actuator_tau
+        if not (isinstance(tau, int | float) and math.isfinite(tau) and tau >= 0):
+            raise InputError(f"actuator_tau: expected a finite time >= 0 s, found {tau!r}")
+        if not isinstance(self.unilateral_tyre, bool):
+            raise InputError(f"unilateral_tyre: expected a bool, found {self.unilateral_tyre!r}")
+        if self.realistic:
+            object.__setattr__(self, "n_states", 6 if tau > 0 else 5)
+            object.__setattr__(self, "n_disturbances", 2)
+
+    @property
+    def variant(self) -> dict[str, bool]:
+        """The structural options, as :func:`quarter_car_definition` takes them."""
+        return {
+            "lag": self.actuator_tau > 0,
+            "limited": self.f_max is not None,
+            "unilateral": self.unilateral_tyre,
+        }
+
+    @property
+    def realistic(self) -> bool:
+        """Whether any option of the realistic car is on (then the road is a state)."""
+        return any(self.variant.values())
+
+    def road_input(self, road: Road, *, step: float = 1e-6) -> Callable[[np.ndarray], np.ndarray]:
+        """The disturbance w(t) of this car from a road: d (k, 1) or (d, d') (k, 2).
+
+        The rate d' is the central difference of the road height over +/- ``step`` s
+        (an error of order step^2 times the third derivative, far below the integrator's).
+        """
+        if not self.realistic:
+            return lambda t: road.height(t).reshape(-1, 1)
+
+        def w(t: np.ndarray) -> np.ndarray:
+            rate = (road.height(t + step) - road.height(t - step)) / (2.0 * step)
+            return np.column_stack([road.height(t), rate])
+
+        return w
 
     def kernel_plant(self) -> KernelPlant:
         return _model(self)
@@ -199,8 +374,15 @@ class QuarterCar(SDCPlant):
 
 @functools.lru_cache(maxsize=256)
 def _model(car: QuarterCar) -> KernelPlant:
-    values = {f.name: float(getattr(car, f.name)) for f in fields(car) if f.init}
-    return quarter_car_definition().with_params(**values)
+    values = {name: float(getattr(car, name)) for name in ("m1", "m2", "k1", "k2", "c1", "c2")}
+    variant = car.variant
+    if car.realistic:
+        values["g"] = GRAVITY
+    if variant["lag"]:
+        values["tau"] = car.actuator_tau
+    if car.f_max is not None:
+        values["f_max"] = float(car.f_max)
+    return quarter_car_definition(**variant).with_params(**values)
 
 
 def cw_cost(
@@ -227,7 +409,8 @@ def cw_cost(
     _check_weights(q_a=q_a, r=r)
     if not (math.isfinite(q_r) and q_r >= 0):
         raise InputError(f"q_r: expected a finite number >= 0, found {q_r!r}")
-    cost = quarter_car_cost_definition().for_plant(car or QuarterCar())
+    car = car or QuarterCar()
+    cost = quarter_car_cost_definition(**car.variant).for_plant(car)
     return cost.with_params(q_a=q_a, q_r=q_r, q_r_peak=0.0, r=r)
 
 
@@ -239,8 +422,19 @@ def sdw_cost(
     theta: float = 0.02,
     delta: float = 0.001,
     r: float = 1e-4,
+    q_t: float = 0.0,
+    q_t_peak: float = 0.0,
+    theta_t: float = 0.5,
+    delta_t: float = 0.25,
+    r_peak: float = 0.0,
+    theta_f: float = 0.5,
+    delta_f: float = 0.25,
 ) -> KernelCost:
     """State-dependently weighted cost: q_r(x) = q_r_peak * psi(y1 - y2, theta, delta).
+
+    With ``q_t`` or ``q_t_peak`` > 0 it adds the road-holding term, and with
+    ``r_peak`` > 0 the force-aware weight, of :func:`quarter_car_cost_definition`
+    (both for the realistic car only; ``r_peak`` needs the actuator lag).
 
     Parameters
     ----------
@@ -256,13 +450,42 @@ def sdw_cost(
         Distance in which psi reaches 1 beyond the dead zone, m (seed: 0.001).
     r : float
         Control weight (seed: 0.0001).
+    q_t : float
+        Constant weight of the dynamic tyre load ratio k2 (y2 - zr) / F_s (default 0).
+    q_t_peak : float
+        Multiplier of its one-sided quartic max(z_t - theta_t, 0)^4 / delta_t^4, which
+        rises as the tyre nears lift-off (z_t = 1) (default 0).
+    theta_t, delta_t : float
+        Where that quartic starts, and the distance in which it reaches 1 (load ratios).
+    r_peak : float
+        Multiplier of the force-aware quartic of R (default 0: R = r).
+    theta_f, delta_f : float
+        Where it starts (|fa| / f_max) and the distance in which it reaches 1.
     """
     _check_weights(q_a=q_a, r=r)
     if not (math.isfinite(q_r_peak) and q_r_peak > 0):
         raise InputError(f"q_r_peak: expected a finite number > 0, found {q_r_peak!r}")
     dead_zone_quartic(0.0, theta, delta)  # validates theta and delta
-    cost = quarter_car_cost_definition().for_plant(car or QuarterCar())
-    return cost.with_params(q_a=q_a, q_r=0.0, q_r_peak=q_r_peak, theta=theta, delta=delta, r=r)
+    extra = {"q_t": q_t, "q_t_peak": q_t_peak, "r_peak": r_peak}
+    for name, v in extra.items():
+        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            raise InputError(f"{name}: expected a finite number >= 0, found {v!r}")
+    dead_zone_quartic(0.0, theta_t, delta_t)
+    dead_zone_quartic(0.0, theta_f, delta_f)
+    car = car or QuarterCar()
+    road_holding, force_aware = q_t > 0 or q_t_peak > 0, r_peak > 0
+    cost = quarter_car_cost_definition(
+        **car.variant, road_holding=road_holding, force_aware=force_aware
+    ).for_plant(car)
+    values = {"q_a": q_a, "q_r": 0.0, "q_r_peak": q_r_peak, "theta": theta, "delta": delta, "r": r}
+    if road_holding:
+        values.update(
+            q_t=q_t, q_t_peak=q_t_peak, theta_t=theta_t, delta_t=delta_t,
+            f_s=car.static_tyre_load,
+        )  # fmt: skip
+    if force_aware:
+        values.update(r_peak=r_peak, theta_f=theta_f, delta_f=delta_f)
+    return cost.with_params(**values)
 
 
 def _check_weights(*, q_a: float, r: float) -> None:
