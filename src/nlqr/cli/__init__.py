@@ -16,6 +16,7 @@ from ._audit import audit_command
 from ._bench import bench_command
 from ._paper import paper_command
 from ._plot_sweep import plot_sweep_command
+from ._suspension import suspension_command
 from ._sweep import config_reference_command, sweep_command
 
 __all__ = ["cli", "main"]
@@ -29,6 +30,7 @@ def cli() -> None:
 
 cli.add_command(paper_command)
 cli.add_command(audit_command)
+cli.add_command(suspension_command)
 cli.add_command(bench_command)
 cli.add_command(plot_sweep_command)
 

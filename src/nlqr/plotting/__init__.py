@@ -2,6 +2,7 @@
 
 from ._audit import plot_audit_figures, plot_constrained_figure
 from ._paper import PAPER_QUANTITIES, plot_paper_figures
+from ._suspension import plot_suspension_figures
 from ._sweep import pareto_mask, plot_sweep
 
 __all__ = [
@@ -10,5 +11,6 @@ __all__ = [
     "plot_audit_figures",
     "plot_constrained_figure",
     "plot_paper_figures",
+    "plot_suspension_figures",
     "plot_sweep",
 ]
