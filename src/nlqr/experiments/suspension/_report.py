@@ -135,7 +135,8 @@ def write_report(study: SuspensionStudy, figures: Sequence[Path], path: Path) ->
         "",
         "Parameters: " + ", ".join(
             f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
-            for k, v in case.items() if k not in ("controller", "actuator", "road")
+            for k, v in case.items()
+            if k not in ("controller", "actuator", "road", "a", "road_class", "speed")
         ) + ".",
         "",
         *_checks(study),
