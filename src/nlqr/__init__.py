@@ -42,7 +42,7 @@ from .riccati import (
     solve_care_batch,
 )
 from .roads import Bump, ISO8608Road, Pothole, ProfileRoad, Road, Sine, Step
-from .simulation import SimulationResult, simulate, simulate_compiled
+from .simulation import Observer, SimulationResult, simulate, simulate_compiled
 
 __version__ = "0.1.0"
 
@@ -56,6 +56,7 @@ __all__ = [
     "KernelPlant",
     "ISO8608Road",
     "LQRController",
+    "Observer",
     "PassiveController",
     "Penalty",
     "Pothole",

@@ -8,9 +8,18 @@ integrates the plant over the sample with RK4, exactly as :func:`nlqr.simulate` 
 Python. The running cost is integrated as an extra state of the same RK4 steps, so J is
 the integral of L(x(t), u) with the force held, not a quadrature over the samples.
 
-Its interface is four small named records: :class:`LoopModel` (the kernels),
-:class:`LoopProblem` (parameters, initial state, disturbance), :class:`LoopSettings` and
-:class:`LoopBuffers` / :class:`LoopOutput` (all arrays, allocated once before the loop).
+Its interface is small named records: :class:`LoopModel` (the kernels),
+:class:`LoopProblem` (parameters, initial state, disturbance), :class:`LoopSettings`,
+:class:`LoopBuffers` / :class:`LoopOutput` (all arrays, allocated once before the loop)
+and, for output feedback, :class:`LoopObserver` / :class:`ObserverBuffers`.
+
+Output feedback: the controller then sees the estimate of a state-dependent
+Kalman-Bucy filter, integrated with the plant in the same RK4 steps. Its sensors read
+y = M_a x' + M_x x + noise (an accelerometer is a row of M_a, a deflection sensor a row
+of M_x), from the true plant; its model is the design model, so the predicted reading is
+M_a (A(xh) xh + B(xh) u) + M_x xh. Its gain L = P C' V^-1, with C(xh) = M_a A(xh) + M_x,
+comes from the dual CARE A P + P A' - P C' V^-1 C P + W = 0, solved at every sample by
+the same sign kernel as the control CARE (or is held fixed).
 
 For a model whose kernels live in importable modules (every generated model), the loop
 is specialised in a generated module of its own and cached on disk by numba, so a fresh
@@ -44,19 +53,29 @@ __all__ = [
     "DIVERGED",
     "INPUT_FAULT",
     "WEIGHT_FAULT",
+    "OBS_FIXED",
+    "OBS_NONE",
+    "OBS_SDRE",
     "LoopBuffers",
     "LoopModel",
+    "LoopObserver",
     "LoopOutput",
     "LoopProblem",
     "LoopSettings",
+    "ObserverBuffers",
     "closed_loop_core",
     "loop_for",
     "make_buffers",
+    "make_observer_buffers",
     "make_output",
+    "no_observer",
 ]
 
 COMPLETED, INPUT_FAULT, WEIGHT_FAULT, DIVERGED = 0, 1, 2, 3
 """How the loop ended: the stop codes :func:`closed_loop_core` returns."""
+
+OBS_NONE, OBS_SDRE, OBS_FIXED = 0, 1, 2
+"""Observer modes: full state; the SDRE Kalman-Bucy filter; a fixed-gain filter."""
 
 
 class LoopModel(NamedTuple):
@@ -135,7 +154,8 @@ class LoopBuffers(NamedTuple):
 class LoopOutput(NamedTuple):
     """Histories: ``x`` (steps + 1, n), ``u`` (steps + 1, m), ``cost`` (steps + 1,) the
     running cost integral; per sample ``iterations``, ``residual``, ``fallback``,
-    ``warm`` and ``step_time`` (s; NaN untimed)."""
+    ``warm`` and ``step_time`` (s; NaN untimed); ``xhat`` (steps + 1, n) the estimate
+    with output feedback (else (1, n), unused)."""
 
     x: np.ndarray
     u: np.ndarray
@@ -145,6 +165,63 @@ class LoopOutput(NamedTuple):
     fallback: np.ndarray
     warm: np.ndarray
     step_time: np.ndarray
+    xhat: np.ndarray
+
+
+class LoopObserver(NamedTuple):
+    """Output feedback: ``mode`` (:data:`OBS_NONE`, :data:`OBS_SDRE`, :data:`OBS_FIXED`),
+    the sensor rows ``ma`` and ``mx`` (p, n), the filter's noise intensities ``w`` (n, n)
+    and ``v`` (p, p), the sensor noise and bias at each sample ``noise`` (samples, p),
+    held over the sample, the initial estimate ``xhat0`` (n,) and the gain ``gain`` (n, p)
+    (the fixed gain; the SDRE filter overwrites it)."""
+
+    mode: int
+    ma: np.ndarray
+    mx: np.ndarray
+    w: np.ndarray
+    v: np.ndarray
+    noise: np.ndarray
+    xhat0: np.ndarray
+    gain: np.ndarray
+
+
+class ObserverBuffers(NamedTuple):
+    """Work arrays of the observer (:func:`make_observer_buffers`)."""
+
+    xh: np.ndarray  # (n,) the estimate
+    at: np.ndarray  # (n, n) A(xh)'
+    ct: np.ndarray  # (n, p) C(xh)'
+    zn: np.ndarray  # (n, p) zero cross term
+    kt: np.ndarray  # (p, n) the dual gain, L'
+    po: np.ndarray  # (n, n) the dual CARE's solution
+    acl: np.ndarray  # (n, n)
+    oa: np.ndarray  # (n, n) A at an observer stage
+    ob: np.ndarray  # (n, m) B at an observer stage
+    o1: np.ndarray  # (n,) observer RK4 stages
+    o2: np.ndarray
+    o3: np.ndarray
+    o4: np.ndarray
+    zs: np.ndarray  # (n,) observer stage state
+    k4: np.ndarray  # (n,) the plant's fourth stage
+    y: np.ndarray  # (p,) reading
+    ws: Any  # the dual CARE's Workspace (n, p)
+
+
+def make_observer_buffers(n: int, m: int, p: int) -> ObserverBuffers:
+    """Observer work arrays for n states, m inputs and p sensors."""
+    z = np.zeros
+    return ObserverBuffers(
+        z(n), z((n, n)), z((n, p)), z((n, p)), z((p, n)), z((n, n)), z((n, n)), z((n, n)),
+        z((n, m)), z(n), z(n), z(n), z(n), z(n), z(n), z(p), _sign.make_workspace(n, p),
+    )  # fmt: skip
+
+
+def no_observer(n: int, m: int) -> tuple[LoopObserver, ObserverBuffers]:
+    """The records of a full-state-feedback run (one sensor, never read)."""
+    z = np.zeros
+    obs = LoopObserver(OBS_NONE, z((1, n)), z((1, n)), z((n, n)), z((1, 1)), z((1, 1)), z(n),
+                       z((n, 1)))  # fmt: skip
+    return obs, make_observer_buffers(n, m, 1)
 
 
 def make_buffers(n: int, m: int, q: int) -> LoopBuffers:
@@ -158,7 +235,9 @@ def make_buffers(n: int, m: int, q: int) -> LoopBuffers:
     )  # fmt: skip
 
 
-def make_output(n: int, m: int, samples: int, substeps: int) -> LoopOutput:
+def make_output(
+    n: int, m: int, samples: int, substeps: int, *, observed: bool = False
+) -> LoopOutput:
     """Output arrays for ``samples`` control samples of ``substeps`` RK4 steps."""
     steps = samples * substeps
     return LoopOutput(
@@ -170,18 +249,21 @@ def make_output(n: int, m: int, samples: int, substeps: int) -> LoopOutput:
         fallback=np.zeros(samples, dtype=np.bool_),
         warm=np.zeros(samples, dtype=np.bool_),
         step_time=np.full(samples, np.nan),
+        xhat=np.full((steps + 1 if observed else 1, n), np.nan),
     )
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, out, obs, ob):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Run the closed loop into ``out``; returns ``(stop_code, sample, detail)``.
 
     ``sdc``, ``dist``, ``rhs``, ``weights`` and ``running`` are the model's kernels (the fields
-    of :class:`LoopModel`). It is inlined into its caller at numba's IR level, so that
-    the kernels are resolved at compile time: a dispatcher passed as a run-time value
-    (in a tuple, or to a call that is not inlined) is held by its address, and numba
-    cannot cache code that holds an address.
+    of :class:`LoopModel`); ``obs`` and ``ob`` the observer (:class:`LoopObserver`,
+    :class:`ObserverBuffers`; mode :data:`OBS_NONE` for full-state feedback). It is
+    inlined into its caller at numba's IR level, so that the kernels are resolved at
+    compile time: a dispatcher passed as a run-time value (in a tuple, or to a call that
+    is not inlined) is held by its address, and numba cannot cache code that holds an
+    address.
 
     ``stop_code`` is :data:`COMPLETED`, or the reason the loop stopped at ``sample``:
     :data:`INPUT_FAULT` (the CARE kernel's input check failed; ``detail`` is its code:
@@ -204,13 +286,19 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
     cost = 0.0
     have_last = False
     streak = 0  # consecutive samples solved
+    observed = obs.mode != OBS_NONE
+    xc = ob.xh if observed else x  # what the controller sees
+    if observed:
+        for i in range(n):
+            ob.xh[i] = obs.xhat0[i]
+            out.xhat[0, i] = ob.xh[i]
     for s in range(samples):
         for i in range(n):
-            if not np.isfinite(x[i]):
+            if not np.isfinite(x[i]) or not np.isfinite(xc[i]):
                 return DIVERGED, s, 0
         t_start = monotonic(buf.tbuf) if settings.timed else 0.0
-        sdc(x, pp, buf.a, buf.b)
-        code = weights(x, pp, cp, buf.a, buf.b, buf.q, buf.nm, buf.r)
+        sdc(xc, pp, buf.a, buf.b)
+        code = weights(xc, pp, cp, buf.a, buf.b, buf.q, buf.nm, buf.r)
         if code != 0:
             return WEIGHT_FAULT, s, code
         if settings.active:
@@ -244,20 +332,27 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             for i in range(m):
                 acc = 0.0
                 for j in range(n):
-                    acc -= buf.k_last[i, j] * x[j]
+                    acc -= buf.k_last[i, j] * xc[j]
                 u[i] = acc
             if settings.preview_steps > 0 and status == _sign.OK:
-                dist(x, pp, buf.e)
+                dist(xc, pp, buf.e)
                 preview_feedforward(
                     buf.a, buf.b, buf.r, buf.p, buf.k, buf.e, problem.w_preview, s,
                     settings.preview_steps, sub * h, buf.pws, u,
                 )  # fmt: skip
         else:
             u[:] = 0.0
+        if obs.mode == OBS_SDRE:
+            _observer_gain(obs, ob, buf.a, settings)
         if settings.timed:
             out.step_time[s] = monotonic(buf.tbuf) - t_start
         for j in range(s * sub, (s + 1) * sub):
-            cost = _rk4_step(rhs, running, problem, buf, j, h, cost)
+            if observed:
+                cost = _rk4_step_observed(sdc, rhs, running, problem, buf, obs, ob, s, j, h, cost)
+                for i in range(n):
+                    out.xhat[j + 1, i] = ob.xh[i]
+            else:
+                cost = _rk4_step(rhs, running, problem, buf, j, h, cost)
             for i in range(n):
                 out.x[j + 1, i] = x[i]
             out.u[j, :] = u
@@ -291,6 +386,95 @@ def _rk4_step(rhs, running, problem, buf, j, h, cost):  # type: ignore[no-untype
     l4 = running(xs, u, pp, cp)
     for i in range(n):
         x[i] = x[i] + (h / 6.0) * (k1[i] + k2[i])
+    return cost + (h / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``); keeps the last
+    gain when the sample has no stabilizing solution."""
+    n = a.shape[0]
+    p = obs.ma.shape[0]
+    for i in range(n):
+        for j in range(n):
+            ob.at[i, j] = a[j, i]
+    for r in range(p):
+        for j in range(n):
+            acc = obs.mx[r, j]
+            for k in range(n):
+                acc += obs.ma[r, k] * a[k, j]
+            ob.ct[j, r] = acc
+    status, _, _, _, _ = sdre_solve(
+        ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
+        settings.res_tol, False, ob.ws, ob.acl, ob.po, ob.kt,
+    )  # fmt: skip
+    if status == _sign.OK:
+        for i in range(n):
+            for r in range(p):
+                obs.gain[i, r] = ob.kt[r, i]
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _observer_rhs(sdc, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The filter's xh' at estimate ``z``, with the reading of the true plant at ``xs``
+    whose derivative is ``dx``: A(z) z + B(z) u + L (y - M_a (A(z) z + B(z) u) - M_x z)."""
+    n = z.shape[0]
+    m = u.shape[0]
+    p = obs.ma.shape[0]
+    sdc(z, pp, ob.oa, ob.ob)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += ob.oa[i, j] * z[j]
+        for k in range(m):
+            acc += ob.ob[i, k] * u[k]
+        out[i] = acc
+    for r in range(p):
+        acc = obs.noise[s, r]
+        for j in range(n):
+            acc += obs.ma[r, j] * (dx[j] - out[j]) + obs.mx[r, j] * (xs[j] - z[j])
+        ob.y[r] = acc  # the innovation
+    for i in range(n):
+        acc = 0.0
+        for r in range(p):
+            acc += obs.gain[i, r] * ob.y[r]
+        out[i] += acc
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _rk4_step_observed(sdc, rhs, running, problem, buf, obs, ob, s, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`_rk4_step` with the filter integrated in the same stages: each stage's
+    reading comes from the plant's state and derivative at that stage."""
+    x, u, xs = buf.x, buf.u, buf.xs
+    k1, k2, k3, k4 = buf.k1, buf.k2, buf.k3, ob.k4
+    o1, o2, o3, o4, zs, xh = ob.o1, ob.o2, ob.o3, ob.o4, ob.zs, ob.xh
+    pp, cp, wh = problem.pp, problem.cp, problem.w_half
+    n = x.shape[0]
+    t = j * h
+    rhs(t, x, u, wh[2 * j], pp, k1)
+    l1 = running(x, u, pp, cp)
+    _observer_rhs(sdc, pp, obs, ob, xh, u, k1, x, s, o1)
+    for i in range(n):
+        xs[i] = x[i] + 0.5 * h * k1[i]
+        zs[i] = xh[i] + 0.5 * h * o1[i]
+    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
+    l2 = running(xs, u, pp, cp)
+    _observer_rhs(sdc, pp, obs, ob, zs, u, k2, xs, s, o2)
+    for i in range(n):
+        xs[i] = x[i] + 0.5 * h * k2[i]
+        zs[i] = xh[i] + 0.5 * h * o2[i]
+    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
+    l3 = running(xs, u, pp, cp)
+    _observer_rhs(sdc, pp, obs, ob, zs, u, k3, xs, s, o3)
+    for i in range(n):
+        xs[i] = x[i] + h * k3[i]
+        zs[i] = xh[i] + h * o3[i]
+    rhs(t + h, xs, u, wh[2 * j + 2], pp, k4)
+    l4 = running(xs, u, pp, cp)
+    _observer_rhs(sdc, pp, obs, ob, zs, u, k4, xs, s, o4)
+    for i in range(n):
+        x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        xh[i] = xh[i] + (h / 6.0) * (o1[i] + 2.0 * o2[i] + 2.0 * o3[i] + o4[i])
     return cost + (h / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
 
 
@@ -343,7 +527,8 @@ def _kernel_imports(plant: KernelPlant, cost: KernelCost) -> list[str] | None:
 
 
 def loop_for(plant: KernelPlant, cost: KernelCost) -> Callable[..., Any]:
-    """The loop ``(problem, settings, buffers, out) -> (stop, sample, detail)`` for a model.
+    """The loop ``(problem, settings, buffers, out, observer, observer buffers) -> (stop,
+    sample, detail)`` for a model.
 
     Cached on disk when every kernel is importable; otherwise a closure over
     :func:`closed_loop_core` compiled once per process.
@@ -357,9 +542,10 @@ def loop_for(plant: KernelPlant, cost: KernelCost) -> Callable[..., Any]:
         model = LoopModel(fp.sdc, fp.dist, fp.rhs, fc.weights, fc.running)
 
         def loop(
-            problem: LoopProblem, settings: LoopSettings, buf: LoopBuffers, out: LoopOutput
-        ) -> Any:
-            return closed_loop_core(*model, problem, settings, buf, out)
+            problem: LoopProblem, settings: LoopSettings, buf: LoopBuffers, out: LoopOutput,
+            obs: LoopObserver, ob: ObserverBuffers,
+        ) -> Any:  # fmt: skip
+            return closed_loop_core(*model, problem, settings, buf, out, obs, ob)
 
     else:
         source = "\n".join(
@@ -371,9 +557,10 @@ def loop_for(plant: KernelPlant, cost: KernelCost) -> Callable[..., Any]:
                 "",
                 "",
                 "@nb.njit(cache=True, nogil=True)",
-                "def loop(problem, settings, buf, out):  # pragma: no cover",
+                "def loop(problem, settings, buf, out, obs, ob):  # pragma: no cover",
                 "    return closed_loop_core(",
-                "        _sdc, _dist, _rhs, _weights, _running, problem, settings, buf, out",
+                "        _sdc, _dist, _rhs, _weights, _running, problem, settings, buf, out,",
+                "        obs, ob,",
                 "    )",
                 "",
             ]

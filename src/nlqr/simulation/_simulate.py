@@ -18,6 +18,7 @@ from ..riccati._care import DEFAULT_RESIDUAL_TOL, DEFAULT_TOL
 from ..riccati._validate import input_fault_message
 from ..roads import Road
 from . import _loop
+from ._observer import Observer
 from ._result import SimulationResult
 
 __all__ = ["simulate", "simulate_compiled"]
@@ -369,6 +370,7 @@ def simulate_compiled(
     warm_start: bool = True,
     timed: bool = False,
     on_fallback: OnFallback = "warn",
+    observer: Observer | None = None,
 ) -> SimulationResult:
     """:func:`simulate` with the SDRE controller, the whole loop compiled.
 
@@ -422,6 +424,10 @@ def simulate_compiled(
         ``diagnostics["solve_time"]`` (s); otherwise NaN. The clock (libc's
         ``clock_gettime``) adds about 25 ns to a step. The timed loop is the same
         compiled (and cached) loop.
+    observer : Observer, optional
+        Output feedback: the controller uses the estimate of this filter, which runs in
+        the same compiled loop (:class:`~nlqr.simulation.Observer`); the estimate is in
+        ``diagnostics["xhat"]`` (steps + 1, n). Default: full-state feedback.
 
     Returns
     -------
@@ -460,13 +466,19 @@ def simulate_compiled(
         disturbance, q, samples, period, preview, preview_noise, preview_seed, design
     )
     buf = _loop.make_buffers(n, m, q)
-    out = _loop.make_output(n, m, samples, substeps)
+    out = _loop.make_output(n, m, samples, substeps, observed=observer is not None)
+    if observer is None:
+        obs, obuf = _loop.no_observer(n, m)
+    elif not isinstance(observer, Observer):
+        raise InputError(f"observer: expected an Observer, found {type(observer).__name__}")
+    else:
+        obs, obuf = observer.records(kp, samples, 1.0 / period)
     problem = _loop.LoopProblem(kp.param_values, cost.param_values, x, w_half, w_preview)
     settings = _loop.LoopSettings(
         h, substeps, controller == "sdre", bool(warm_start), bool(timed),
         design == "sampled", preview_steps, DEFAULT_TOL, 100, DEFAULT_RESIDUAL_TOL,
     )  # fmt: skip
-    stop, sample, detail = _loop.loop_for(kp, cost)(problem, settings, buf, out)
+    stop, sample, detail = _loop.loop_for(kp, cost)(problem, settings, buf, out, obs, obuf)
     t_stop = sample * substeps * h
     if stop == _loop.INPUT_FAULT:
         arrays: dict[str, np.ndarray | None] = {
@@ -491,6 +503,8 @@ def simulate_compiled(
         "fallback": out.fallback,
         "warm": out.warm,
     }
+    if observer is not None:
+        diagnostics["xhat"] = out.xhat
     _report_fallbacks(out.fallback, on_fallback)
     w = w_half[::2]
     return SimulationResult(

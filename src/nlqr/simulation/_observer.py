@@ -1,0 +1,132 @@
+"""Output feedback for :func:`nlqr.simulate_compiled`: sensors and the filter's design."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from ..exceptions import InputError
+from ..model import KernelPlant
+from ..riccati import solve_care
+from . import _loop
+
+__all__ = ["Observer"]
+
+
+def _matrix(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a real array, found {value!r}") from exc
+    if shape is not None and arr.shape != shape:
+        raise InputError(f"{name}: expected shape {shape}, found {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected finite entries")
+    return arr
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Observer:
+    r"""Sensors and a Kalman-Bucy filter whose estimate the SDRE controller uses.
+
+    The p sensors read y = M_a x' + M_x x + b + n(t) from the true plant: a row of
+    ``ma`` picks a derivative (an accelerometer on the body of the quarter car is the
+    row e_2, y1''), a row of ``mx`` a combination of states (a suspension-deflection
+    sensor, y1 - y2). The noise n is white with the given density, band-limited to the
+    control rate (a new Gaussian sample of variance density^2 * rate each sample, held),
+    and b a constant bias. The filter's model is the plant's design model, A(x), B(x):
+
+    .. math::
+
+        \dot{\hat x} = A(\hat x)\hat x + B(\hat x) u
+            + L (y - M_a (A(\hat x)\hat x + B(\hat x) u) - M_x \hat x)
+
+    with L = P C' V^-1, C(x) = M_a A(x) + M_x, and P the solution of the dual CARE
+    A P + P A' - P C' V^-1 C P + W = 0: at the estimate at every sample, by the
+    compiled sign kernel (``gain="sdre"``), or once at the origin (``gain="fixed"``, a
+    steady-state Kalman-Bucy filter of the linearised car).
+
+    Parameters
+    ----------
+    ma, mx : array_like (p, n)
+        Sensor rows on x' and on x.
+    w : array_like (n, n)
+        Process-noise intensity of the filter's design (symmetric, >= 0).
+    v : array_like (p, p)
+        Measurement-noise intensity of the design (symmetric, > 0).
+    noise_density : array_like (p,)
+        True sensor noise densities, sensor unit / sqrt(Hz) (default 0: noise-free).
+    bias : array_like (p,)
+        True sensor biases, sensor unit (default 0).
+    gain : {"sdre", "fixed"}
+    xhat0 : array_like (n,), optional
+        Initial estimate (default zero).
+    seed : int
+        Seed of the noise.
+    """
+
+    ma: Any
+    mx: Any
+    w: Any
+    v: Any
+    noise_density: Any = None
+    bias: Any = None
+    gain: Literal["sdre", "fixed"] = "sdre"
+    xhat0: Any = None
+    seed: int = 0
+    p: int = field(default=0, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        ma = _matrix("ma", self.ma)
+        if ma.ndim != 2:
+            raise InputError(f"ma: expected a (p, n) matrix, found shape {ma.shape}")
+        p, n = ma.shape
+        object.__setattr__(self, "ma", ma)
+        object.__setattr__(self, "mx", _matrix("mx", self.mx, (p, n)))
+        object.__setattr__(self, "w", _matrix("w", self.w, (n, n)))
+        object.__setattr__(self, "v", _matrix("v", self.v, (p, p)))
+        dens = np.zeros(p) if self.noise_density is None else self.noise_density
+        object.__setattr__(self, "noise_density", _matrix("noise_density", dens, (p,)))
+        bias = np.zeros(p) if self.bias is None else self.bias
+        object.__setattr__(self, "bias", _matrix("bias", bias, (p,)))
+        x0 = np.zeros(n) if self.xhat0 is None else self.xhat0
+        object.__setattr__(self, "xhat0", _matrix("xhat0", x0, (n,)))
+        object.__setattr__(self, "p", p)
+        if self.gain not in ("sdre", "fixed"):
+            raise InputError(f"gain: expected 'sdre' or 'fixed', found {self.gain!r}")
+        if np.any(self.noise_density < 0):
+            raise InputError("noise_density: expected values >= 0")
+        try:
+            np.linalg.cholesky(0.5 * (self.v + self.v.T))
+        except np.linalg.LinAlgError:
+            raise InputError("v: expected a positive definite measurement intensity") from None
+
+    def records(
+        self, plant: KernelPlant, samples: int, rate: float
+    ) -> tuple[_loop.LoopObserver, _loop.ObserverBuffers]:
+        """The loop's records for ``samples`` samples at ``rate`` Hz."""
+        n, m = plant.n_states, plant.n_inputs
+        if self.ma.shape[1] != n:
+            raise InputError(f"ma: expected {n} columns (the plant's states), found "
+                             f"{self.ma.shape[1]}")  # fmt: skip
+        rng = np.random.default_rng(self.seed)
+        noise = self.bias + self.noise_density * np.sqrt(rate) * rng.standard_normal(
+            (samples, self.p)
+        )
+        gain = np.zeros((n, self.p))
+        if self.gain == "fixed":
+            gain = self.fixed_gain(plant)
+        mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
+        obs = _loop.LoopObserver(
+            mode, self.ma, self.mx, self.w, self.v, np.ascontiguousarray(noise),
+            self.xhat0.copy(), gain,
+        )  # fmt: skip
+        return obs, _loop.make_observer_buffers(n, m, self.p)
+
+    def fixed_gain(self, plant: KernelPlant) -> np.ndarray:
+        """L (n, p) of the steady-state Kalman-Bucy filter of the model at the origin."""
+        a, _ = plant.matrices(np.zeros(plant.n_states))
+        c = self.ma @ a + self.mx
+        return solve_care(a.T, c.T, self.w, self.v).K.T

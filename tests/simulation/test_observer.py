@@ -1,0 +1,74 @@
+"""The SDRE observer (state-dependent Kalman-Bucy filter) in the compiled loop (issue 13).
+
+One small linear plant, so one compiled loop: in the linear case the SDRE filter is the
+steady-state Kalman-Bucy filter, and its error obeys e' = (A - L C) e exactly, with L
+from scipy's solution of the dual CARE.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+import sympy as sp
+
+from nlqr import InputError, Observer, SymbolicCost, SymbolicPlant, simulate_compiled
+
+A = np.array([[0.0, 1.0], [-2.0, -0.5]])
+C = np.array([[1.0, 0.0]])
+W = np.eye(2)
+V = np.array([[0.01]])
+X0 = np.array([1.0, -0.5])
+
+
+@pytest.fixture(scope="module")
+def model() -> tuple[SymbolicPlant, SymbolicCost]:
+    x1, x2, u = sp.symbols("x1 x2 u")
+    plant = SymbolicPlant(states=[x1, x2], inputs=[u], f=[x2, -2 * x1 - 0.5 * x2 + u],
+                          name="obs_lin")  # fmt: skip
+    cost = SymbolicCost(plant, outputs={"x": [x1, x2], "u": u}, weights={"x": 1.0, "u": 1.0})
+    return plant, cost
+
+
+def _run(model, observer):  # type: ignore[no-untyped-def]
+    plant, cost = model
+    return simulate_compiled(plant, cost, t_final=2.0, x0=X0, control_rate=100.0,
+                             substeps=10, observer=observer)  # fmt: skip
+
+
+def test_linear_error_dynamics_are_kalman_bucy(model) -> None:  # type: ignore[no-untyped-def]
+    res = _run(model, Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V))
+    e = res.x - res.diagnostics["xhat"]
+    P = sl.solve_continuous_are(A.T, C.T, W, V)
+    L = P @ C.T @ np.linalg.inv(V)
+    ref = np.array([sl.expm((A - L @ C) * t) @ X0 for t in res.t])
+    assert np.max(np.abs(e - ref)) < 1e-8
+
+
+def test_fixed_gain_equals_sdre_gain_in_the_linear_case(model) -> None:  # type: ignore[no-untyped-def]
+    sdre = _run(model, Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V))
+    fixed = _run(model, Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, gain="fixed"))
+    np.testing.assert_allclose(fixed.x, sdre.x, rtol=0, atol=1e-10)
+
+
+def test_derivative_sensor(model) -> None:  # type: ignore[no-untyped-def]
+    """An accelerometer (a row of M_a) and a position sensor: noise-free convergence."""
+    obs = Observer(ma=np.array([[0.0, 1.0], [0.0, 0.0]]), mx=np.array([[0.0, 0.0], [1.0, 0.0]]),
+                   w=100.0 * W, v=np.diag([1e-4, 1e-4]))  # fmt: skip
+    res = _run(model, obs)
+    e = res.x - res.diagnostics["xhat"]
+    assert np.max(np.abs(e[res.t >= 1.0])) < 1e-6
+
+
+def test_noise_and_bias_are_seeded(model) -> None:  # type: ignore[no-untyped-def]
+    noisy = Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, noise_density=[0.01], bias=[0.02])
+    a, b = _run(model, noisy), _run(model, noisy)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert np.max(np.abs(a.x - a.diagnostics["xhat"])[-50:]) > 1e-3  # the bias shows
+
+
+def test_bad_observer() -> None:
+    with pytest.raises(InputError, match="v: expected a positive definite"):
+        Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=[[0.0]])
+    with pytest.raises(InputError, match="mx: expected shape"):
+        Observer(ma=np.zeros((1, 2)), mx=np.eye(2), w=W, v=V)
