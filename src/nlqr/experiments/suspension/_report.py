@@ -92,8 +92,9 @@ def _checks(study: SuspensionStudy) -> list[str]:
         ]
     lines += [
         "",
-        "- **The observer:** not built (issue 13 item 4 is open): every run is full-state "
-        "feedback, `feedback = state`.",
+        "- **The observer:** not in this study yet (the filter runs in the compiled loop, "
+        "`simulate_compiled(observer=...)`, but the study's observer runs are not built): "
+        "every run is full-state feedback, `feedback = state`.",
         "",
     ]
     return lines

@@ -34,7 +34,7 @@ class SuspensionConfig:
         The ideal force source, and the 3.5 kN limit with the 1/30 s lag. Both cars
         have the unilateral tyre.
     feedbacks : tuple of {"state"}
-        Full-state feedback. (The SDRE observer of issue 13 item 4 is not built yet.)
+        Full-state feedback (the study's observer runs are not built yet).
     bump_a : tuple of float
         Half-heights of the seed's bumps, m (default its 2 cm and 11 cm bumps).
     road_classes : tuple of str
