@@ -17,6 +17,7 @@ from ._bench import bench_command
 from ._paper import paper_command
 from ._plot_sweep import plot_sweep_command
 from ._sweep import config_reference_command, sweep_command
+from ._tune import tune_command
 
 __all__ = ["cli", "main"]
 
@@ -35,6 +36,7 @@ cli.add_command(plot_sweep_command)
 
 cli.add_command(sweep_command)
 cli.add_command(config_reference_command)
+cli.add_command(tune_command)
 
 
 def _one_line(text: str) -> str:

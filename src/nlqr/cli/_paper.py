@@ -56,6 +56,14 @@ __all__ = ["paper_command"]
     show_default=True,
     help="CARE method of the SDRE controllers.",
 )
+@click.option(
+    "--config",
+    "weights_file",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="TOML with [cw] and/or [sdw] tables of controller weights (q_a, q_r, q_r_peak, "
+    "theta, delta, r), as nlqr tune exports; default: the seed's weights.",
+)
 def paper_command(
     out: Path,
     bump_a: tuple[float, ...],
@@ -68,18 +76,28 @@ def paper_command(
     c2: float,
     duration: float,
     method: str,
+    weights_file: Path | None,
 ) -> None:
     """Reproduce the seed's figures 2-9, metrics.csv and report.md."""
-    from ..experiments.paper import PaperConfig, claim_checks, run_paper_study, write_report
+    from ..experiments.paper import (
+        PaperConfig,
+        claim_checks,
+        read_weights,
+        run_paper_study,
+        write_report,
+    )
     from ..plants import QuarterCar
     from ..plotting import plot_paper_figures
 
+    weights = read_weights(weights_file) if weights_file is not None else {}
     config = PaperConfig(
         car=QuarterCar(m1=m1, m2=m2, k1=k1, k2=k2, c1=c1, c2=c2),
         bump_a=bump_a,
         controllers=controllers,  # type: ignore[arg-type]
         duration=duration,
         method=method,  # type: ignore[arg-type]
+        cw_weights=weights.get("cw", {}),
+        sdw_weights=weights.get("sdw", {}),
     )
     out = writable_dir(out)
     start = time.perf_counter()

@@ -3,6 +3,7 @@
 from ._audit import plot_audit_figures, plot_constrained_figure
 from ._paper import PAPER_QUANTITIES, plot_paper_figures
 from ._sweep import pareto_mask, plot_sweep
+from ._tune import plot_tune_figures
 
 __all__ = [
     "PAPER_QUANTITIES",
@@ -11,4 +12,5 @@ __all__ = [
     "plot_constrained_figure",
     "plot_paper_figures",
     "plot_sweep",
+    "plot_tune_figures",
 ]

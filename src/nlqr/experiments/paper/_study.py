@@ -2,22 +2,27 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import inspect
+import os
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
 from typing import Literal
 
 import numpy as np
 import pandas as pd
 
 from ...controllers import Controller, PassiveController, SDREController
-from ...exceptions import InputError
+from ...exceptions import ConfigError, InputError
 from ...metrics import peak_abs, rms
 from ...model import KernelCost
 from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
 from ...roads import Bump
 from ...simulation import SimulationResult, simulate, simulate_compiled
 
-__all__ = ["CONTROLLERS", "PaperConfig", "PaperStudy", "run_paper_study"]
+__all__ = ["CONTROLLERS", "PaperConfig", "PaperStudy", "read_weights", "run_paper_study"]
 
 ControllerName = Literal["passive", "cw", "sdw"]
 CONTROLLERS: tuple[ControllerName, ...] = ("passive", "cw", "sdw")
@@ -44,6 +49,11 @@ class PaperConfig:
         RK4 steps per control sample (default 10, dt = 0.1 ms).
     method : {"sign", "schur"}
         CARE method of the SDRE controllers.
+    cw_weights, sdw_weights : dict of str to float
+        Keyword arguments of :func:`~nlqr.plants.cw_cost` and :func:`~nlqr.plants.sdw_cost`
+        (e.g. ``{"q_a": 2e4, "theta": 0.03}``); empty (default): the seed's weights.
+        ``nlqr paper --config`` reads them from the ``[cw]`` and ``[sdw]`` tables that
+        ``nlqr tune`` exports.
     engine : {"compiled", "python"}
         ``"compiled"`` (default): :func:`simulate_compiled` with the compiled quarter car,
         the whole loop in numba, each sample's CARE warm-started from the previous
@@ -61,8 +71,22 @@ class PaperConfig:
     substeps: int = 10
     method: Literal["sign", "schur"] = "sign"
     engine: Literal["compiled", "python"] = "compiled"
+    cw_weights: Mapping[str, float] = field(default_factory=dict)
+    sdw_weights: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        for key, fn in (("cw_weights", cw_cost), ("sdw_weights", sdw_cost)):
+            weights = dict(getattr(self, key))
+            allowed = [n for n in inspect.signature(fn).parameters if n != "car"]
+            for name, value in weights.items():
+                if name not in allowed:
+                    raise InputError(
+                        f"{key}.{name}: expected one of {', '.join(allowed)}, found {name!r}"
+                    )
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise InputError(f"{key}.{name}: expected a number, found {value!r}")
+            fn(self.car, **weights)  # validates the values
+            object.__setattr__(self, key, MappingProxyType(weights))
         object.__setattr__(self, "bump_a", tuple(float(a) for a in self.bump_a))
         object.__setattr__(self, "controllers", controller_names(self.controllers))
         if not self.bump_a:
@@ -95,13 +119,15 @@ class PaperStudy:
     metrics: pd.DataFrame
 
 
-def _cost(name: str, car: QuarterCar) -> KernelCost:
+def _cost(name: str, config: PaperConfig) -> KernelCost:
     # the passive car is scored with the CW cost (u = 0), for a common yardstick
-    return sdw_cost(car) if name == "sdw" else cw_cost(car)
+    if name == "sdw":
+        return sdw_cost(config.car, **config.sdw_weights)
+    return cw_cost(config.car, **config.cw_weights)
 
 
 def _simulate_one(config: PaperConfig, a: float, name: str) -> SimulationResult:
-    cost = _cost(name, config.car)
+    cost = _cost(name, config)
     road = Bump(a=a)
     if config.engine == "compiled" and config.method == "sign":
         return simulate_compiled(
@@ -193,3 +219,28 @@ def controller_names(names: Sequence[str]) -> tuple[ControllerName, ...]:
             raise InputError(f"controller: expected one of {', '.join(CONTROLLERS)}, found {n!r}")
         out.append(n)
     return tuple(out)  # type: ignore[return-value]
+
+
+def read_weights(path: str | os.PathLike[str]) -> dict[str, dict[str, float]]:
+    """The ``[cw]`` and ``[sdw]`` weight tables of a TOML file (as ``nlqr tune`` exports).
+
+    Other tables are ignored, so one exported design file serves ``nlqr paper`` and
+    documents its origin. The values are checked by :class:`PaperConfig`.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or is not TOML, or a table is not a table.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read the weights: {exc}") from None
+    out: dict[str, dict[str, float]] = {}
+    for key in ("cw", "sdw"):
+        table = data.get(key, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"{path}: {key}: expected a table of weights, found {table!r}")
+        out[key] = dict(table)
+    return out

@@ -20,7 +20,7 @@ from ...metrics import (
     tyre_load_metrics,
 )
 from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
-from ...roads import ISO8608Road
+from ...roads import Bump, ISO8608Road, Road
 from ...simulation import simulate_compiled
 from ..runner import REQUIRED, FunctionRunner, Metric, Objective, Parameter, ParamValue
 
@@ -33,24 +33,34 @@ BYTES_PER_STEP = 200
 DEFAULT_SUBSTEPS = 10
 
 
-def run_case(case: Mapping[str, Any]) -> dict[str, float]:
-    """Simulate one sweep case and return its metrics (SI units, see :data:`QUARTER_CAR`)."""
-    car = QuarterCar(c2=float(case["c2"]))
-    name = case["controller"]
-    if name == "sdw":
-        cost = sdw_cost(
-            car, q_a=case["q_a"], q_r_peak=case["q_r_peak"], theta=case["theta"],
-            delta=case["delta"],
-        )  # fmt: skip
-    else:  # passive is scored with the CW cost
-        cost = cw_cost(car, q_a=case["q_a"], q_r=case["q_r"])
-    duration, rate = float(case["duration"]), float(case["control_rate"])
-    road = ISO8608Road(
+def _road(case: Mapping[str, Any], duration: float) -> Road:
+    if case["road"] == "bump":
+        return Bump(a=float(case["bump_a"]))
+    return ISO8608Road(
         road_class=case["road_class"],
         speed=float(case["speed"]),
         duration=duration,
         seed=int(case["seed"]),
     )
+
+
+def run_case(case: Mapping[str, Any]) -> dict[str, float]:
+    """Simulate one sweep case and return its metrics (SI units, see :data:`QUARTER_CAR`).
+
+    A parameter missing from ``case`` takes its declared default.
+    """
+    case = {**_DEFAULTS, **case}
+    car = QuarterCar(c2=float(case["c2"]))
+    name = case["controller"]
+    if name == "sdw":
+        cost = sdw_cost(
+            car, q_a=case["q_a"], q_r_peak=case["q_r_peak"], theta=case["theta"],
+            delta=case["delta"], r=case["r"],
+        )  # fmt: skip
+    else:  # passive is scored with the CW cost
+        cost = cw_cost(car, q_a=case["q_a"], q_r=case["q_r"], r=case["r"])
+    duration, rate = float(case["duration"]), float(case["control_rate"])
+    road = _road(case, duration)
     res = simulate_compiled(
         car,
         cost,
@@ -185,7 +195,17 @@ QUARTER_CAR = FunctionRunner(
             "m",
             gt=0,
         ),
+        _float("r", _cost_default("r"), "Weight on the actuator force squared.", "1/N^2", gt=0),
         _float("c2", QuarterCar().c2, "Cubic damper coefficient.", "N s^3/m^3", ge=0),
+        Parameter(
+            name="road",
+            kind="str",
+            default="iso8608",
+            choices=("iso8608", "bump"),
+            doc="Road: an ISO 8608 random road (road_class, speed, seed) or the seed's "
+            "eq. (13) bump (bump_a).",
+        ),
+        _float("bump_a", 0.055, "Half-height a of the bump road (peak 2a).", "m", gt=0),
         Parameter(
             name="road_class",
             kind="str",
@@ -257,3 +277,5 @@ QUARTER_CAR = FunctionRunner(
     facet="road_class",
     sensitivity=("wk_rms_accel", "peak_travel", "rms_tyre_load_ratio", "rms_force"),
 )
+
+_DEFAULTS = {p.name: p.default for p in QUARTER_CAR.parameters}

@@ -1,0 +1,490 @@
+"""The tuning config: one frozen pydantic model, checked against its runner's declaration.
+
+A config names its ``runner`` (default ``"quarter_car"``) and has the tables:
+
+``[study]``
+    name, number of trials, sampler, seed, storage URL.
+``[run]``
+    the runner's settings, as in a sweep.
+``[fixed]``
+    parameters held at one value in every trial (e.g. ``controller = "sdw"``).
+``[space]``
+    the searched parameters: ``{low, high, log}`` ranges of numeric parameters, or a
+    list of values (a categorical choice).
+``[roads.<set>]``
+    named road sets: each parameter to a list of values (their cartesian product is the
+    set), with ``seeds`` (the in-sample seeds) and ``held_out_seeds`` (seeds never used
+    by the search, for the robustness check).
+``[[objectives]]``
+    ``{metric, roads, aggregate}``, all minimized.
+``[[constraints]]``
+    ``{metric, roads, aggregate, max}``: a design is feasible when every aggregate is at
+    most its ``max``.
+``[references]``
+    named designs drawn on the figures and compared in the report (a table of fixed
+    parameters each; a parameter not given takes the runner's default).
+``[report]``
+    ``dominate`` (the references a tuned design must dominate) and ``reevaluate``.
+``[execution]``
+    ``workers``.
+
+``docs/tuning.md`` documents every key. Every fault is a
+:class:`~nlqr.exceptions.ConfigError` whose one line names each offending key.
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from collections.abc import Mapping
+from os import PathLike
+from pathlib import Path
+from typing import Any, Literal
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo
+from pydantic import model_validator as _model_validator
+from pydantic_core import PydanticCustomError
+
+from nlqr.exceptions import ConfigError
+
+from ..runner import Metric, Parameter, ParamValue, Runner, resolve_runner
+from ..sweep._config import _check_list, _check_range, _check_run, _explain, _field, _format
+
+__all__ = [
+    "AGGREGATES",
+    "Constraint",
+    "Goal",
+    "ReportSettings",
+    "TuneConfig",
+    "TuneExecution",
+    "TuneStudy",
+    "load_tune_config",
+    "parse_tune_config",
+]
+
+#: How the runs of a road set are reduced to one number.
+AGGREGATES = ("mean", "max", "min", "rms")
+#: Largest number of trials accepted.
+MAX_TRIALS = 100_000
+#: Largest road set (runs per design per set).
+MAX_ROAD_SET = 10_000
+_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+_SEED_KEYS = ("seeds", "held_out_seeds")
+
+
+class TuneStudy(BaseModel):
+    """``[study]``: what is searched for how long, and where the trials are stored."""
+
+    model_config = _STRICT
+    name: str = _field(..., "Study name in the storage.", min_length=1, max_length=200)
+    n_trials: int = _field(
+        ..., "Finished trials to reach (a resumed study counts its own).", ge=1,
+        le=MAX_TRIALS,
+    )  # fmt: skip
+    sampler: Literal["nsga2", "tpe"] = _field(
+        "nsga2", 'Optuna sampler: "nsga2" (NSGA-II) or "tpe" (constrained TPE).'
+    )
+    seed: int = _field(0, "Seed of the sampler.", ge=0, lt=2**32)
+    population_size: int = _field(20, "NSGA-II population (ignored by TPE).", ge=2, le=10_000)
+    storage: str | None = _field(
+        None,
+        "An Optuna RDB URL (sqlite:///..., postgresql://...); default: sqlite:///OUT/study.db.",
+        min_length=1,
+    )
+
+
+class Goal(BaseModel):
+    """One ``[[objectives]]`` entry: an aggregate of a metric over a road set, minimized."""
+
+    model_config = _STRICT
+    metric: str = _field(..., "A metric the runner declares.")
+    roads: str = _field(..., "The road set (a [roads.<set>] name).")
+    aggregate: Literal["mean", "max", "min", "rms"] = _field(
+        "mean", "Reduction over the set's runs."
+    )
+
+    @property
+    def label(self) -> str:
+        """``"mean wk_rms_accel (random)"``."""
+        return f"{self.aggregate} {self.metric} ({self.roads})"
+
+
+class Constraint(Goal):
+    """One ``[[constraints]]`` entry: the aggregate must be at most ``max``."""
+
+    max: float = _field(..., "Upper bound of the aggregate (metric unit).")
+
+
+class ReportSettings(BaseModel):
+    """``[report]``: which designs the report compares."""
+
+    model_config = _STRICT
+    dominate: tuple[str, ...] = _field(
+        (),
+        "References a tuned design must dominate (names in [references]).",
+        strict=False,
+    )
+    reevaluate: int = _field(6, "Front designs re-run on the held-out seeds.", ge=1, le=1000)
+
+
+class TuneExecution(BaseModel):
+    """``[execution]``: how runs are spread over workers; never changes the result."""
+
+    model_config = _STRICT
+    workers: int | None = _field(
+        None, "Local processes (default: the cores) or LocalCluster workers.", ge=1
+    )
+
+
+def _check_fixed(
+    table: Any, specs: Mapping[str, Parameter], where: str, problems: list[str]
+) -> dict[str, ParamValue]:
+    if not isinstance(table, Mapping):
+        problems.append(f"{where}: expected a table")
+        return {}
+    out: dict[str, ParamValue] = {}
+    for key, value in table.items():
+        p = specs.get(key)
+        if p is None:
+            problems.append(
+                f"{where}.{key}: unknown parameter; expected one of: {', '.join(specs)}"
+            )
+        elif why := p.check(value):
+            problems.append(f"{where}.{key}: {why}")
+        else:
+            out[key] = p.canonical(value)
+    return out
+
+
+def _check_space(table: Any, specs: Mapping[str, Parameter], problems: list[str]) -> dict[str, Any]:
+    if not isinstance(table, Mapping) or not table:
+        problems.append("space: expected a non-empty table of searched parameters")
+        return {}
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        p = specs.get(key)
+        if p is None:
+            problems.append(f"space.{key}: unknown parameter; expected one of: {', '.join(specs)}")
+        elif isinstance(value, Mapping):
+            if not p.numeric:
+                problems.append(f"space.{key}: expected a list ({p.expected()}), found a range")
+            elif (axis := _check_range(f"space.{key}", value, p, problems)) is not None:
+                out[key] = axis
+        else:
+            out[key] = _check_list(f"space.{key}", value, p, problems)
+    return out
+
+
+def _check_seeds(key: str, value: Any, problems: list[str]) -> list[int]:
+    ok = isinstance(value, list) and value and all(
+        isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**63 for s in value
+    )  # fmt: skip
+    if not ok or len(set(value)) != len(value):
+        problems.append(
+            f"{key}: expected a non-empty list of distinct integers >= 0, found {value!r}"
+        )
+        return []
+    return list(value)
+
+
+def _check_roads(
+    table: Any, specs: Mapping[str, Parameter], problems: list[str]
+) -> dict[str, dict[str, list[ParamValue]]]:
+    if not isinstance(table, Mapping) or not table:
+        problems.append("roads: expected at least one [roads.<set>] table")
+        return {}
+    sets: dict[str, dict[str, list[ParamValue]]] = {}
+    for name, body in table.items():
+        where = f"roads.{name}"
+        if not isinstance(body, Mapping) or not body:
+            problems.append(f"{where}: expected a non-empty table")
+            continue
+        axes: dict[str, list[ParamValue]] = {}
+        for key, value in body.items():
+            if key in _SEED_KEYS:
+                if "seed" not in specs:
+                    problems.append(f"{where}.{key}: the runner has no 'seed' parameter")
+                else:
+                    axes[key] = _check_seeds(f"{where}.{key}", value, problems)  # type: ignore[assignment]
+            elif key not in specs:
+                problems.append(
+                    f"{where}.{key}: unknown parameter; expected one of: "
+                    f"{', '.join([*specs, *_SEED_KEYS])}"
+                )
+            elif key == "seed":
+                problems.append(f"{where}.seed: use seeds (in-sample) and held_out_seeds")
+            else:
+                axes[key] = _check_list(f"{where}.{key}", value, specs[key], problems)
+        has = [k in axes for k in _SEED_KEYS]
+        if any(has) and not all(has):
+            problems.append(f"{where}: expected both seeds and held_out_seeds, or neither")
+        elif all(has) and set(axes["seeds"]) & set(axes["held_out_seeds"]):
+            both = sorted(set(axes["seeds"]) & set(axes["held_out_seeds"]))  # type: ignore[type-var]
+            problems.append(f"{where}.held_out_seeds: expected seeds never searched, found {both}")
+        size = 1
+        for key, values in axes.items():
+            size *= len(values) if key != "held_out_seeds" else 1
+        if size > MAX_ROAD_SET:
+            problems.append(f"{where}: expected at most {MAX_ROAD_SET} runs, found {size}")
+        sets[str(name)] = axes
+    return sets
+
+
+def _check_goals(
+    key: str, items: Any, metrics: Mapping[str, Metric], sets: Any, model: type[Goal],
+    problems: list[str],
+) -> list[Any]:  # fmt: skip
+    if not isinstance(items, list | tuple):  # a tuple: validated once already
+        problems.append(f"{key}: expected an array of tables ([[{key}]])")
+        return []
+    out = []
+    for i, item in enumerate(items):
+        where = f"{key}[{i}]"
+        try:
+            goal = model.model_validate(item)
+        except ValidationError as exc:
+            problems.extend(_explain(e, (where,)) for e in exc.errors())
+            continue
+        if goal.metric not in metrics:
+            problems.append(
+                f"{where}.metric: expected one of: {', '.join(metrics)}, found {goal.metric!r}"
+            )
+        if sets is not None and goal.roads not in sets:
+            problems.append(
+                f"{where}.roads: expected one of: {', '.join(sets)}, found {goal.roads!r}"
+            )
+        out.append(goal)
+    return out
+
+
+class TuneConfig(BaseModel):
+    """A validated tuning configuration: the TOML file, checked against its runner.
+
+    Build it with :func:`load_tune_config` or :func:`parse_tune_config`; a fault raises
+    :class:`~nlqr.exceptions.ConfigError` naming the dotted key (``space.q_a.low``).
+
+    Parameters
+    ----------
+    runner
+        The runner's name or ``"module:attribute"``.
+    study, execution, report
+        ``[study]``, ``[execution]``, ``[report]``.
+    run
+        ``[run]``: every setting, defaults and derived ones filled in.
+    fixed
+        ``[fixed]``: parameter to value.
+    space
+        ``[space]``: parameter to ``{low, high[, log]}`` or a list of values.
+    roads
+        ``[roads.<set>]``: parameter to a list of values, plus ``seeds`` and
+        ``held_out_seeds``.
+    objectives, constraints
+        ``[[objectives]]`` (at least one), ``[[constraints]]``.
+    references
+        ``[references]``: name to a table of parameters.
+
+    Examples
+    --------
+    >>> config = parse_tune_config('''
+    ... [study]
+    ... name = "demo"
+    ... n_trials = 4
+    ... [run]
+    ... duration = 1.0
+    ... [fixed]
+    ... controller = "sdw"
+    ... [space]
+    ... theta = { low = 0.005, high = 0.05 }
+    ... [roads.random]
+    ... road_class = ["C"]
+    ... seeds = [0, 1]
+    ... held_out_seeds = [10]
+    ... [[objectives]]
+    ... metric = "wk_rms_accel"
+    ... roads = "random"
+    ... ''')
+    >>> [len(config.road_cases("random", held_out=h)) for h in (False, True)]
+    [2, 1]
+    """
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    runner: str = "quarter_car"
+    study: TuneStudy
+    run: Mapping[str, ParamValue]
+    fixed: Mapping[str, ParamValue] = {}
+    space: Mapping[str, Any]
+    roads: Mapping[str, Mapping[str, Any]]
+    objectives: tuple[Goal, ...]
+    constraints: tuple[Constraint, ...] = ()
+    references: Mapping[str, Mapping[str, ParamValue]] = {}
+    report: ReportSettings = ReportSettings()
+    execution: TuneExecution = TuneExecution()
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise ConfigError(
+                _format(exc, "TuneConfig").replace("sweep config", "tune config")
+            ) from None
+
+    @_model_validator(mode="wrap")
+    @classmethod
+    def _validate(cls, data: Any, handler: Any, info: ValidationInfo) -> Any:
+        if isinstance(data, cls):
+            return data
+        if not isinstance(data, Mapping):
+            raise PydanticCustomError(
+                "sweep", "expected a table", {"problems": ["<file>: expected a table"]}
+            )
+        problems: list[str] = []
+        data = dict(data)
+        for extra in data.keys() - cls.model_fields.keys():
+            problems.append(f"{extra}: unknown key; expected one of: {', '.join(cls.model_fields)}")
+        models: dict[str, Any] = {
+            "study": TuneStudy, "report": ReportSettings, "execution": TuneExecution,
+        }  # fmt: skip
+        for key, model in models.items():
+            try:
+                data[key] = model.model_validate(data.get(key, {}))
+            except ValidationError as exc:
+                problems.extend(_explain(e, (key,)) for e in exc.errors())
+                data.pop(key, None)
+        for key in ("run", "space", "roads", "objectives"):
+            if key not in data:
+                problems.append(f"{key}: missing required key")
+        spec = data.get("runner", "quarter_car")
+        runner = None
+        try:
+            if not isinstance(spec, str):
+                raise ConfigError(f"runner: expected a string, found {spec!r}")
+            runner = resolve_runner(spec, base_dir=(info.context or {}).get("base_dir"))
+        except ConfigError as exc:
+            problems.append(str(exc))
+        if runner is not None:
+            _check_all(data, runner, problems)
+        if problems:
+            raise PydanticCustomError("sweep", "invalid", {"problems": problems})
+        return handler(data)
+
+    @property
+    def declaration(self) -> Runner:
+        """The runner this config names."""
+        return resolve_runner(self.runner)
+
+    def design(self, params: Mapping[str, ParamValue]) -> dict[str, ParamValue]:
+        """A trial's full design: the fixed parameters and the searched ones."""
+        return {**self.fixed, **params}
+
+    def road_cases(self, name: str, *, held_out: bool = False) -> list[dict[str, ParamValue]]:
+        """The runs of road set ``name``: one dict of road parameters per run, in order.
+
+        With ``held_out``, the set's ``held_out_seeds`` replace its ``seeds`` (a set
+        without seeds is the same in and out of sample).
+        """
+        axes = dict(self.roads[name])
+        seeds = axes.pop("seeds", None)
+        held = axes.pop("held_out_seeds", None)
+        if seeds is not None:
+            axes["seed"] = held if held_out else seeds
+        keys = list(axes)
+        return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*axes.values())]
+
+    @property
+    def has_held_out(self) -> bool:
+        """Whether any road set has held-out seeds."""
+        return any("held_out_seeds" in axes for axes in self.roads.values())
+
+    def to_toml(self) -> str:
+        """The config as TOML, in canonical form (what the study stores and compares)."""
+        data = self.model_dump(mode="json", exclude_none=True)
+        return tomli_w.dumps(data)
+
+
+def _check_all(data: dict[str, Any], runner: Runner, problems: list[str]) -> None:
+    specs = {p.name: p for p in runner.parameters}
+    metrics = {m.name: m for m in runner.metrics}
+    data["run"] = _check_run(data.get("run", {}), runner, problems)
+    data["fixed"] = _check_fixed(data.get("fixed", {}), specs, "fixed", problems)
+    if "space" in data:
+        data["space"] = _check_space(data["space"], specs, problems)
+    sets = None
+    if "roads" in data:
+        sets = data["roads"] = _check_roads(data["roads"], specs, problems)
+    owners: dict[str, str] = {}
+    for table in ("fixed", "space"):
+        for key in data.get(table) or {}:
+            owners.setdefault(key, table)
+    for name, axes in (sets or {}).items():
+        for key in axes:
+            key = "seed" if key in _SEED_KEYS else key
+            if key in owners and owners[key] != f"roads.{name}":
+                problems.append(f"roads.{name}.{key}: also given in [{owners[key]}]")
+    for key in data.get("space") or {}:
+        if key in (data.get("fixed") or {}):
+            problems.append(f"space.{key}: also given in [fixed]")
+    for key, model in (("objectives", Goal), ("constraints", Constraint)):
+        if key in data:
+            data[key] = tuple(_check_goals(key, data[key], metrics, sets, model, problems))
+    if "objectives" in data and not data["objectives"] and "objectives" not in " ".join(problems):
+        problems.append("objectives: expected at least one [[objectives]] entry")
+    refs = data.get("references", {})
+    if not isinstance(refs, Mapping):
+        problems.append("references: expected a table of named designs")
+        refs = {}
+    data["references"] = {
+        str(n): _check_fixed(body, specs, f"references.{n}", problems) for n, body in refs.items()
+    }
+    report = data.get("report")
+    if isinstance(report, ReportSettings):
+        for name in report.dominate:
+            if name not in data["references"]:
+                problems.append(f"report.dominate: expected names in [references], found {name!r}")
+
+
+def parse_tune_config(
+    text: str, *, source: str = "<string>", base_dir: str | PathLike[str] | None = None
+) -> TuneConfig:
+    """Parse and validate a tuning config from TOML text.
+
+    Raises
+    ------
+    ConfigError
+        If the text is not TOML or has any fault; the one line names each offending key.
+
+    Examples
+    --------
+    >>> parse_tune_config('[study]\\nname = "x"\\nn_trials = 0\\n')
+    Traceback (most recent call last):
+    ...
+    nlqr.exceptions.ConfigError: <string>: invalid tune config (6 problems): study.n_trials: \
+Input should be greater than or equal to 1 (found 0); run: missing required key; space: \
+missing required key; roads: missing required key; objectives: missing required key; \
+run.duration: missing required key
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
+    try:
+        return TuneConfig.model_validate(data, context={"base_dir": base_dir})
+    except ValidationError as exc:
+        raise ConfigError(_format(exc, source).replace("sweep config", "tune config")) from None
+
+
+def load_tune_config(path: str | PathLike[str]) -> TuneConfig:
+    """Read and validate a tuning config file (see :func:`parse_tune_config`).
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, is not TOML or has any fault.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ConfigError(f"{path}: cannot read tune config: {reason}") from None
+    return parse_tune_config(text, source=str(path), base_dir=path.resolve().parent)
