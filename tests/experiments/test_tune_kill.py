@@ -21,7 +21,7 @@ _SRC = Path(__file__).resolve().parents[2] / "src"
 _HERE = Path(__file__).resolve().parent
 N_TRIALS = 14
 
-# 14 trials of 2 runs of 0.1 s on 2 workers, 2 trials in flight: about 2 s of work.
+# 14 trials of 2 runs of 0.1 s on 1 worker, 2 trials in flight: about 3 s of work.
 _CONFIG = f"""\
 runner = "tune_runners:SLOW_OSCILLATOR"
 [study]
@@ -56,7 +56,7 @@ aggregate = "max"
 max = 0.5
 
 [execution]
-workers = 2
+workers = 1
 """
 
 _CHILD = """\

@@ -88,7 +88,8 @@ def _robustness_figure(result: TuneResult, path: Path) -> Path:
             ax.scatter(a[i], b[i], s=70 if is_ref else 110,
                        marker=_REF_MARKERS[n % len(_REF_MARKERS)] if is_ref else "*",
                        color=f"C{n + 1}" if is_ref else "gold", edgecolor="k", zorder=5,
-                       label=d.name if is_ref or n == len(result.references) else None)  # fmt: skip
+                       label=d.name if is_ref else "chosen designs"
+                       if n == len(result.references) else None)  # fmt: skip
             if not is_ref:
                 ax.annotate(str(d.trial), (a[i], b[i]), fontsize=7, xytext=(4, 4),
                             textcoords="offset points")  # fmt: skip

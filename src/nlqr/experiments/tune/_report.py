@@ -102,7 +102,8 @@ def _rows(designs: Sequence[Design], held_out: bool, n_cols: int) -> list[list[s
 
 
 def _params_table(result: TuneResult) -> str:
-    keys = list(result.config.space)
+    keys = list(dict.fromkeys([*result.config.fixed, *result.config.space]))
+    keys += [k for r in result.config.references.values() for k in r if k not in keys]
     rows = []
     for d in (*result.references, *result.chosen):
         full = {p.name: p.default for p in result.config.declaration.parameters}
