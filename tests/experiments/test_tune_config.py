@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from nlqr.exceptions import ConfigError
+from nlqr.exceptions import ConfigError, InputError
+from nlqr.experiments.paper import PaperConfig, read_weights
 from nlqr.experiments.tune import distributions, parse_tune_config
 
 GOOD = """\
@@ -145,3 +146,19 @@ def test_missing_tables_and_bad_toml():
         parse_tune_config("[study\n")
     with pytest.raises(ConfigError, match="extra: unknown key"):
         parse_tune_config(GOOD + "\n[extra]\nx = 1\n")
+
+
+def test_paper_weights_are_checked(tmp_path):
+    path = tmp_path / "w.toml"
+    path.write_text("[sdw]\nq_a = 2e4\ntheta = 0.03\n[cw]\nq_r = 10.0\n")
+    weights = read_weights(path)
+    assert weights == {"sdw": {"q_a": 2e4, "theta": 0.03}, "cw": {"q_r": 10.0}}
+    config = PaperConfig(cw_weights=weights["cw"], sdw_weights=weights["sdw"])
+    assert config.sdw_weights["theta"] == 0.03
+    with pytest.raises(InputError, match="sdw_weights.q_x: expected one of q_a, q_r_peak"):
+        PaperConfig(sdw_weights={"q_x": 1.0})
+    with pytest.raises(InputError, match="theta: expected >= 0"):
+        PaperConfig(sdw_weights={"theta": -1.0})
+    path.write_text("[sdw\n")
+    with pytest.raises(ConfigError, match="cannot read the weights"):
+        read_weights(path)

@@ -12,10 +12,11 @@ import sweep_runners
 from nlqr.cli import main
 from nlqr.experiments.paper import PaperConfig, read_weights
 from nlqr.experiments.sweep import load_config
-from nlqr.experiments.sweep._runner import run_case
+from nlqr.experiments.sweep._runner import QUARTER_CAR, run_case
 from nlqr.experiments.tune import finished_trials, open_study, parse_tune_config, read_trials, tune
+from nlqr.plotting import plot_sweep
 
-QUARTER_CAR = """\
+CONFIG = """\
 [study]
 name = "e2e"
 n_trials = 4
@@ -73,7 +74,7 @@ def _direct(case_params: dict, road: dict) -> dict:
 
 
 def test_quarter_car_study_end_to_end(tmp_path):
-    config = parse_tune_config(QUARTER_CAR)
+    config = parse_tune_config(CONFIG)
     out = tmp_path / "out"
     result = tune(config, out, progress=False)
     study = open_study(config, out)
@@ -89,6 +90,9 @@ def test_quarter_car_study_end_to_end(tmp_path):
         assert (bump["peak_travel"] <= 0.2) == (t.user_attrs["violations"][0] <= 0)
     table = read_trials(out)
     assert len(table) == 4 * 2 and set(table["trial"]) == {t.number for t in trials}
+    # the sweep's plotting reads the trials table as it reads a sweep
+    plots = plot_sweep(table[table["roads"] == "random"], tmp_path / "plots", runner=QUARTER_CAR)
+    assert plots and all(p.stat().st_size > 0 for p in plots)
     # the references, in and out of sample, against direct runs
     refs = {d.name: d for d in result.result.references}
     sdw_held = _direct({"controller": "sdw"}, {"road_class": "C", "seed": 7})
