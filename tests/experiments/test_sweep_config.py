@@ -71,7 +71,10 @@ def test_defaults_come_from_the_declaration():
         "q_r_peak": 500.0,
         "theta": 0.02,
         "delta": 0.001,
+        "r": 1e-4,
         "c2": QuarterCar().c2,  # the plant's own default, not a None standing for it
+        "road": "iso8608",
+        "bump_a": 0.055,
         "road_class": "C",
         "speed": 20.0,
         "seed": 0,
