@@ -19,6 +19,7 @@ from ._paper import paper_command
 from ._plot_sweep import plot_sweep_command
 from ._suspension import suspension_command
 from ._sweep import config_reference_command, sweep_command
+from ._tune import tune_command
 
 __all__ = ["cli", "main"]
 
@@ -39,6 +40,7 @@ cli.add_command(plot_sweep_command)
 
 cli.add_command(sweep_command)
 cli.add_command(config_reference_command)
+cli.add_command(tune_command)
 
 
 def _one_line(text: str) -> str:

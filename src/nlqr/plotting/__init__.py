@@ -4,6 +4,7 @@ from ._audit import plot_audit_figures, plot_constrained_figure, plot_preview_fi
 from ._paper import PAPER_QUANTITIES, plot_paper_figures
 from ._suspension import plot_suspension_figures
 from ._sweep import pareto_mask, plot_sweep
+from ._tune import plot_tune_figures
 
 __all__ = [
     "PAPER_QUANTITIES",
@@ -14,4 +15,5 @@ __all__ = [
     "plot_paper_figures",
     "plot_suspension_figures",
     "plot_sweep",
+    "plot_tune_figures",
 ]
