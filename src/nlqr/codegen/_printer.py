@@ -15,35 +15,19 @@ from collections.abc import Mapping, Sequence
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from ..exceptions import InputError
-from ..model._codegen import MAX_INT_POWER
+from ..model._codegen import MAX_INT_POWER, SymbolNames
 
 __all__ = ["CPrinter", "c_matrix_body", "ipow_helpers"]
 
 
-class CPrinter(C99CodePrinter):
+class CPrinter(SymbolNames, C99CodePrinter):
     """C99 expressions of a model's symbols, each symbol printed as its array entry."""
+
+    _where = "C code generation"
 
     def __init__(self, names: Mapping[sp.Symbol, str]) -> None:
         super().__init__()
         self._names = dict(names)
-
-    def _print_Symbol(self, expr: sp.Symbol) -> str:
-        name = self._names.get(expr)
-        if name is None:
-            raise InputError(f"C code generation: symbol {expr} has no value in the step")
-        return name
-
-    _print_Dummy = _print_Symbol
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return f"{float(expr)!r}"
-
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return f"{float(expr)!r}"
-
-    def _print_Float(self, expr: sp.Float) -> str:
-        return f"{float(expr)!r}"
 
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         base, exp = expr.as_base_exp()

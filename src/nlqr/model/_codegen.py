@@ -26,6 +26,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from ..exceptions import InputError
 
 __all__ = [
+    "SymbolNames",
     "KernelPrinter",
     "cache_dir",
     "load_module",
@@ -49,22 +50,18 @@ def cache_dir() -> Path:
     return Path(base) / "nlqr"
 
 
-class KernelPrinter(PythonCodePrinter):
-    """Python source for numba: floats everywhere, integer powers as products.
+class SymbolNames:
+    """Printing shared by the generated languages: each model symbol as its array entry,
+    and every number as the same double literal (so that the numba kernels and the C
+    step evaluate the same constants). A printer sets ``_names`` and ``_where``."""
 
-    Integer powers become chains of multiplications (numba would otherwise call libm's
-    ``pow``, which on the quarter car cost 3.3 ms of a 2 s run); integers and rationals
-    print as float literals so that ``max``/``min`` and branches never mix int and float.
-    """
-
-    def __init__(self, names: Mapping[sp.Symbol, str]) -> None:
-        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
-        self._names = dict(names)
+    _names: dict[sp.Symbol, str]
+    _where: str
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         name = self._names.get(expr)
         if name is None:
-            raise InputError(f"code generation: symbol {expr} has no value in the kernel")
+            raise InputError(f"{self._where}: symbol {expr} has no value in the generated code")
         return name
 
     _print_Dummy = _print_Symbol
@@ -72,11 +69,23 @@ class KernelPrinter(PythonCodePrinter):
     def _print_Integer(self, expr: sp.Integer) -> str:
         return f"{float(expr)!r}"
 
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return f"{float(expr)!r}"
+    _print_Rational = _print_Integer
+    _print_Float = _print_Integer
 
-    def _print_Float(self, expr: sp.Float) -> str:
-        return f"{float(expr)!r}"
+
+class KernelPrinter(SymbolNames, PythonCodePrinter):
+    """Python source for numba: floats everywhere, integer powers as products.
+
+    Integer powers become chains of multiplications (numba would otherwise call libm's
+    ``pow``, which on the quarter car cost 3.3 ms of a 2 s run); integers and rationals
+    print as float literals so that ``max``/``min`` and branches never mix int and float.
+    """
+
+    _where = "code generation"
+
+    def __init__(self, names: Mapping[sp.Symbol, str]) -> None:
+        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+        self._names = dict(names)
 
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         base, exp = expr.as_base_exp()
