@@ -460,7 +460,7 @@ def sdw_cost(
     r_peak : float
         Multiplier of the force-aware quartic of R (default 0: R = r).
     theta_f, delta_f : float
-        Where it starts (|fa| / f_max) and the distance in which it reaches 1.
+        Where it starts (``|fa| / f_max``) and the distance in which it reaches 1.
     """
     _check_weights(q_a=q_a, r=r)
     if not (math.isfinite(q_r_peak) and q_r_peak > 0):
