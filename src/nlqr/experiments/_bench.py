@@ -130,6 +130,7 @@ class _CareController(SDREController):
 
 def _nmpc_figures(car: QuarterCar, road: Bump, duration: float) -> dict[str, Any]:
     """Per-sample solve time of the audit's NMPC with road preview over ``duration`` s."""
+    from ..model._casadi import casadi_model
     from .audit import AuditConfig
     from .audit._config import make_cost
     from .audit._extras import origin_P
@@ -146,8 +147,6 @@ def _nmpc_figures(car: QuarterCar, road: Bump, duration: float) -> dict[str, Any
         np.maximum(np.max(np.abs(passive.x), axis=0), 1e-9),
         np.array([max(float(np.max(np.abs(sdre.u))), 1.0)]),
     )
-    from ..model._casadi import casadi_model
-
     run = run_nmpc(
         casadi_model(cost), grid, road.height, variant="preview", horizon=horizon,
         terminal_P=origin_P(cost), scales=scales, J_scale=sdre.J * horizon / grid.intervals,
