@@ -196,13 +196,14 @@ def format_plan(cases: Plan, *, max_rows: int = 10) -> str:
     >>> from nlqr.experiments.sweep import SweepConfig
     >>> config = SweepConfig(study={"name": "demo", "design": "grid"}, run={"duration": 2.0},
     ...                      grid={"controller": ["cw", "sdw"], "seed": [0, 1]})
-    >>> print(format_plan(plan(config), max_rows=3))
-    fixed: q_a=10000, q_r=1000, q_r_peak=500, theta=0.02, delta=0.001, c2=1000,
-      road_class=C, speed=20, duration=2, control_rate=1000, dt=0.0001
+    >>> print(format_plan(plan(config), max_rows=3))  # doctest: +NORMALIZE_WHITESPACE
+    fixed: q_a=10000, q_r=1000, q_r_peak=500, theta=0.02, delta=0.001, r=0.0001,
+      c2=1000, road=iso8608, bump_a=0.055, road_class=C, speed=20, duration=2,
+      control_rate=1000, dt=0.0001
     index  run_id            controller  seed
-    0      c7f6ea95b09b5b3a  cw          0
-    1      c4a17d24977f2eed  cw          1
-    2      423f32dbbe267dce  sdw         0
+    0      2de9088350dbd135  cw          0
+    1      b7e832af3c06d8d6  cw          1
+    2      ab88f4c9209f3ef7  sdw         0
     ... 1 more
     4 runs
     """
