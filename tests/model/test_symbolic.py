@@ -29,7 +29,7 @@ from nlqr import (
     simulate_compiled,
 )
 from nlqr.model import mean_value_sdc
-from nlqr.simulation._loop import loop_for
+from nlqr.model._abi import addresses_for
 
 CART_POLE_PARAMS = {"M": 1.0, "m": 0.1, "l": 0.5, "g": 9.81}
 
@@ -307,7 +307,7 @@ def test_with_params_uses_new_values_without_regeneration():
     assert all(a is b for a, b in zip(c2.functions, cost.functions, strict=True))
     qm, _, _ = c2.matrices(x, *stiff.matrices(x))
     np.testing.assert_allclose(qm, 4.0 * np.eye(2), rtol=1e-15)
-    assert loop_for(stiff, c2) is loop_for(plant, cost)  # one compiled loop for every value
+    assert addresses_for(stiff, c2) == addresses_for(plant, cost)  # nothing compiled again
     with pytest.raises(InputError, match="unknown parameter 'nu'"):
         plant.with_params(nu=1.0)
 
@@ -429,32 +429,36 @@ def test_blend_of_a_quadrature_sdc():
 _CACHE_SCRIPT = textwrap.dedent(
     """
     import sympy as sp, nlqr
-    from nlqr.simulation._loop import loop_for
+    from nlqr.model import _abi
+    from nlqr.simulation._loop import closed_loop
     x, v, u, k = sp.symbols("x v u k")
     plant = nlqr.SymbolicPlant(states=[x, v], inputs=[u], f=[v, -k * x**3 + u],
                                params={k: 2.0}, name="cache_probe")
     cost = nlqr.SymbolicCost(plant, outputs={"x": [x, v], "u": u}, weights={"x": 1.0, "u": 1.0})
     res = nlqr.simulate_compiled(plant, cost, t_final=0.5, x0=[0.5, 0.0], control_rate=100.0)
-    loop = loop_for(plant.kernel_plant(), cost)
-    print(len(loop.stats.cache_hits), len(loop.stats.cache_misses), repr(float(res.J)))
+    wrappers = [c for _, cfuncs in _abi._ADDRESSES.values() for c in cfuncs]
+    print(sum(c.cache_hits for c in wrappers), len(closed_loop.stats.cache_misses),
+          repr(float(res.J)))
     """
 )
 
 
-def test_a_fresh_process_loads_the_loop_from_the_cache(tmp_path):
+def test_a_fresh_process_loads_the_model_from_the_cache(tmp_path):
+    """The model's kernel wrappers are compiled once, then loaded; the loop is nlqr's own
+    (compiled once per machine), so no process compiles it again."""
     env = dict(os.environ, NLQR_CACHE_DIR=str(tmp_path / "cache"))
     runs = []
     for _ in range(2):
         proc = subprocess.run([sys.executable, "-c", _CACHE_SCRIPT], env=env, capture_output=True,
-                              text=True, timeout=300)  # fmt: skip
+                              text=True, timeout=600)  # fmt: skip
         assert proc.returncode == 0, proc.stderr
-        hits, misses, J = proc.stdout.split()
-        runs.append((int(hits), int(misses), float(J)))
-    assert runs[0][0] == 0 and runs[0][1] > 0  # the empty cache: compiled
-    assert runs[1][0] > 0 and runs[1][1] == 0  # the second process: loaded, not compiled
+        hits, loop_misses, J = proc.stdout.split()
+        runs.append((int(hits), int(loop_misses), float(J)))
+    assert runs[0][0] == 0  # the empty cache: the model's wrappers compiled
+    assert runs[1][0] == 5 and runs[1][1] == 0  # the second process: all five loaded
     assert runs[0][2] == runs[1][2] and runs[0][2] > 0
     generated = [p.name for p in (tmp_path / "cache").iterdir() if p.suffix == ".py"]
-    assert any(name.startswith("loop_") for name in generated)
+    assert any(name.startswith("abi_") for name in generated)
 
 
 def test_true_dynamics_differ_from_the_design_model() -> None:

@@ -35,7 +35,7 @@ from ..exceptions import InputError
 from ..plants import QuarterCar, cw_cost, sdw_cost
 from ..roads import Bump
 from ..simulation import simulate, simulate_compiled
-from ..simulation._loop import loop_for
+from ..simulation._loop import closed_loop
 
 __all__ = ["BenchSettings", "bench_stages", "machine_description", "run_bench"]
 
@@ -194,9 +194,7 @@ def run_bench(
     t0 = time.perf_counter()
     simulate_compiled(car, cost, road, t_final=0.01)
     compile_s = time.perf_counter() - t0
-    loop = loop_for(car.kernel_plant(), cost)
-    stats = getattr(loop, "stats", None)  # a cached dispatcher has stats
-    cache_hit = bool(stats is not None and stats.cache_hits)
+    cache_hit = bool(closed_loop.stats.cache_hits)
     progress("compiled loop: first call")
     t0 = time.perf_counter()
     simulate_compiled(car, cost, road, t_final=0.01, timed=True)

@@ -1,6 +1,6 @@
 """The compiled closed loop: SDRE step and RK4 plant integration with no Python in it.
 
-:func:`closed_loop_core` is the one implementation of the loop. At every control sample
+:func:`closed_loop` is the one implementation of the loop. At every control sample
 it evaluates the model's kernels (:mod:`nlqr.model._kernels`), solves the CARE with the
 same compiled kernel as :func:`nlqr.solve_care` (:func:`nlqr.controllers._kernel.sdre_solve`:
 warm start, sign method, residual check, Hurwitz certificate), forms u = -K(x) x and
@@ -8,7 +8,8 @@ integrates the plant over the sample with RK4, exactly as :func:`nlqr.simulate` 
 Python. The running cost is integrated as an extra state of the same RK4 steps, so J is
 the integral of L(x(t), u) with the force held, not a quadrature over the samples.
 
-Its interface is small named records: :class:`LoopModel` (the kernels),
+Its interface is small named records: :class:`~nlqr.model._abi.KernelAddresses` (the
+model's kernels),
 :class:`LoopProblem` (parameters, initial state, disturbance), :class:`LoopSettings`,
 :class:`LoopBuffers` / :class:`LoopOutput` (all arrays, allocated once before the loop)
 and, for output feedback, :class:`LoopObserver` / :class:`ObserverBuffers`.
@@ -21,16 +22,18 @@ M_a (A(xh) xh + B(xh) u) + M_x xh. Its gain L = P C' V^-1, with C(xh) = M_a A(xh
 comes from the dual CARE A P + P A' - P C' V^-1 C P + W = 0, solved at every sample by
 the same sign kernel as the control CARE (or is held fixed).
 
-For a model whose kernels live in importable modules (every generated model), the loop
-is specialised in a generated module of its own and cached on disk by numba, so a fresh
-process loads it instead of compiling it (:func:`loop_for`).
+The loop is not specialised to a model: it calls the model's kernels through their C
+entry points (:mod:`nlqr.model._abi`), so it is compiled once per machine and cached
+with the rest of nlqr, and a new model costs only its kernels' compile (seconds). A loop
+specialised to each model, with the kernels inlined, had to compile the whole Riccati
+machinery again for every model: about two minutes each, and in every process where the
+kernels could not be imported.
 """
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable
-from pathlib import Path
+from functools import partial
 from typing import Any, NamedTuple
 
 import numba as nb
@@ -44,8 +47,15 @@ from ..controllers._kernel import (
     sdre_solve,
     sdre_solve_sampled,
 )
-from ..model._codegen import load_module, module_hash
-from ..model._kernels import KernelCost, KernelPlant, module_of
+from ..model._abi import (
+    addresses_for,
+    call_dist,
+    call_rhs,
+    call_running,
+    call_sdc,
+    call_weights,
+)
+from ..model._kernels import KernelCost, KernelPlant
 from ..riccati import _dare, _sign
 from ._clock import monotonic
 
@@ -58,13 +68,12 @@ __all__ = [
     "OBS_NONE",
     "OBS_SDRE",
     "LoopBuffers",
-    "LoopModel",
     "LoopObserver",
     "LoopOutput",
     "LoopProblem",
     "LoopSettings",
     "ObserverBuffers",
-    "closed_loop_core",
+    "closed_loop",
     "loop_for",
     "make_buffers",
     "make_observer_buffers",
@@ -73,21 +82,10 @@ __all__ = [
 ]
 
 COMPLETED, INPUT_FAULT, WEIGHT_FAULT, DIVERGED = 0, 1, 2, 3
-"""How the loop ended: the stop codes :func:`closed_loop_core` returns."""
+"""How the loop ended: the stop codes :func:`closed_loop` returns."""
 
 OBS_NONE, OBS_SDRE, OBS_FIXED = 0, 1, 2
 """Observer modes: full state; the SDRE Kalman-Bucy filter; a fixed-gain filter."""
-
-
-class LoopModel(NamedTuple):
-    """The kernels: ``sdc``, ``dist``, ``rhs``, ``weights`` and ``running``
-    (see nlqr.model._kernels)."""
-
-    sdc: Any
-    dist: Any
-    rhs: Any
-    weights: Any
-    running: Any
 
 
 class LoopProblem(NamedTuple):
@@ -262,17 +260,14 @@ def make_output(
     )
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, out, obs, ob):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Run the closed loop into ``out``; returns ``(stop_code, sample, detail)``.
 
-    ``sdc``, ``dist``, ``rhs``, ``weights`` and ``running`` are the model's kernels (the fields
-    of :class:`LoopModel`); ``obs`` and ``ob`` the observer (:class:`LoopObserver`,
-    :class:`ObserverBuffers`; mode :data:`OBS_NONE` for full-state feedback). It is
-    inlined into its caller at numba's IR level, so that the kernels are resolved at
-    compile time: a dispatcher passed as a run-time value (in a tuple, or to a call that
-    is not inlined) is held by its address, and numba cannot cache code that holds an
-    address.
+    ``kern`` holds the addresses of the model's kernels
+    (:class:`~nlqr.model._abi.KernelAddresses`); ``obs`` and ``ob`` the observer
+    (:class:`LoopObserver`, :class:`ObserverBuffers`; mode :data:`OBS_NONE` for
+    full-state feedback). The loop is compiled once for every model and cached with nlqr.
 
     ``stop_code`` is :data:`COMPLETED`, or the reason the loop stopped at ``sample``:
     :data:`INPUT_FAULT` (the CARE kernel's input check failed; ``detail`` is its code:
@@ -306,8 +301,8 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             if not np.isfinite(x[i]) or not np.isfinite(xc[i]):
                 return DIVERGED, s, 0
         t_start = monotonic(buf.tbuf) if settings.timed else 0.0
-        sdc(xc, pp, buf.a, buf.b)
-        code = weights(xc, pp, cp, buf.a, buf.b, buf.q, buf.nm, buf.r)
+        call_sdc(kern, xc, pp, buf.a, buf.b)
+        code = call_weights(kern, xc, pp, cp, buf.a, buf.b, buf.q, buf.nm, buf.r)
         if code != 0:
             return WEIGHT_FAULT, s, code
         if settings.active:
@@ -329,7 +324,7 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             out.warm[s] = used
             if status == _sign.OK and settings.midpoint:
                 status, it, res = _refreeze_midpoint(
-                    sdc, rhs, weights, problem, settings, buf, xc, s, s * sub * h, it, res
+                    kern, problem, settings, buf, xc, s, s * sub * h, it, res
                 )
             if status == _sign.OK:
                 buf.k_last[:, :] = buf.k
@@ -348,7 +343,7 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
                     acc -= buf.k_last[i, j] * xc[j]
                 u[i] = acc
             if settings.preview and status == _sign.OK:
-                dist(xc, pp, buf.e)
+                call_dist(kern, xc, pp, buf.e)
                 if settings.sampled:
                     preview_feedforward_sampled(
                         buf.a, buf.b, buf.q, buf.nm, buf.r, buf.e, buf.p, buf.k,
@@ -367,11 +362,11 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
             out.step_time[s] = monotonic(buf.tbuf) - t_start
         for j in range(s * sub, (s + 1) * sub):
             if observed:
-                cost = _rk4_step_observed(sdc, rhs, running, problem, buf, obs, ob, s, j, h, cost)
+                cost = _rk4_step_observed(kern, problem, buf, obs, ob, s, j, h, cost)
                 for i in range(n):
                     out.xhat[j + 1, i] = ob.xh[i]
             else:
-                cost = _rk4_step(rhs, running, problem, buf, j, h, cost)
+                cost = _rk4_step(kern, problem, buf, j, h, cost)
             for i in range(n):
                 out.x[j + 1, i] = x[i]
             out.u[j, :] = u
@@ -381,7 +376,7 @@ def closed_loop_core(sdc, dist, rhs, weights, running, problem, settings, buf, o
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _refreeze_midpoint(sdc, rhs, weights, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Re-solve the sampled-data design with the model frozen half a hold ahead.
 
     The state half a hold ahead is predicted by one RK4 step of the plant's own right-hand
@@ -407,23 +402,23 @@ def _refreeze_midpoint(sdc, rhs, weights, problem, settings, buf, x, s, t, it, r
             acc -= buf.k[i, j] * x[j]
         u0[i] = acc
     h = 0.5 * settings.substeps * settings.h
-    rhs(t, x, u0, wm, pp, k1)
+    call_rhs(kern, t, x, u0, wm, pp, k1)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k1[i]
-    rhs(t + 0.5 * h, xs, u0, wm, pp, k2)
+    call_rhs(kern, t + 0.5 * h, xs, u0, wm, pp, k2)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k2[i]
-    rhs(t + 0.5 * h, xs, u0, wm, pp, k3)
+    call_rhs(kern, t + 0.5 * h, xs, u0, wm, pp, k3)
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
         k1[i] = k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
-    rhs(t + h, xs, u0, wm, pp, k2)
+    call_rhs(kern, t + h, xs, u0, wm, pp, k2)
     for i in range(n):
         xm[i] = x[i] + h / 6.0 * (k1[i] + k2[i])
         if not np.isfinite(xm[i]):
             return _sign.NOT_CONVERGED, it, res
-    sdc(xm, pp, buf.a, buf.b)
-    if weights(xm, pp, problem.cp, buf.a, buf.b, buf.q, buf.nm, buf.r) != 0:
+    call_sdc(kern, xm, pp, buf.a, buf.b)
+    if call_weights(kern, xm, pp, problem.cp, buf.a, buf.b, buf.q, buf.nm, buf.r) != 0:
         return _sign.NOT_CONVERGED, it, res
     status, _, it2, res2, _ = sdre_solve_sampled(
         buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
@@ -433,28 +428,28 @@ def _refreeze_midpoint(sdc, rhs, weights, problem, settings, buf, x, s, t, it, r
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _rk4_step(rhs, running, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _rk4_step(kern, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One classical RK4 step of x and of the running cost J from t = j h; returns J."""
     x, u, xs = buf.x, buf.u, buf.xs
     k1, k2, k3 = buf.k1, buf.k2, buf.k3
     pp, cp, wh = problem.pp, problem.cp, problem.w_half
     n = x.shape[0]
     t = j * h
-    rhs(t, x, u, wh[2 * j], pp, k1)
-    l1 = running(x, u, pp, cp)
+    call_rhs(kern, t, x, u, wh[2 * j], pp, k1)
+    l1 = call_running(kern, x, u, pp, cp)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k1[i]
-    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
-    l2 = running(xs, u, pp, cp)
+    call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
+    l2 = call_running(kern, xs, u, pp, cp)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k2[i]
-    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
-    l3 = running(xs, u, pp, cp)
+    call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
+    l3 = call_running(kern, xs, u, pp, cp)
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
         k1[i] = k1[i] + 2.0 * k2[i] + 2.0 * k3[i]  # a + 2b + 2c, as simulate() sums
-    rhs(t + h, xs, u, wh[2 * j + 2], pp, k2)
-    l4 = running(xs, u, pp, cp)
+    call_rhs(kern, t + h, xs, u, wh[2 * j + 2], pp, k2)
+    l4 = call_running(kern, xs, u, pp, cp)
     for i in range(n):
         x[i] = x[i] + (h / 6.0) * (k1[i] + k2[i])
     return cost + (h / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
@@ -486,13 +481,13 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _observer_rhs(sdc, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The filter's xh' at estimate ``z``, with the reading of the true plant at ``xs``
     whose derivative is ``dx``: A(z) z + B(z) u + L (y - M_a (A(z) z + B(z) u) - M_x z)."""
     n = z.shape[0]
     m = u.shape[0]
     p = obs.ma.shape[0]
-    sdc(z, pp, ob.oa, ob.ob)
+    call_sdc(kern, z, pp, ob.oa, ob.ob)
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -513,7 +508,7 @@ def _observer_rhs(sdc, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-un
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _rk4_step_observed(sdc, rhs, running, problem, buf, obs, ob, s, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _rk4_step_observed(kern, problem, buf, obs, ob, s, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:func:`_rk4_step` with the filter integrated in the same stages: each stage's
     reading comes from the plant's state and derivative at that stage."""
     x, u, xs = buf.x, buf.u, buf.xs
@@ -522,121 +517,37 @@ def _rk4_step_observed(sdc, rhs, running, problem, buf, obs, ob, s, j, h, cost):
     pp, cp, wh = problem.pp, problem.cp, problem.w_half
     n = x.shape[0]
     t = j * h
-    rhs(t, x, u, wh[2 * j], pp, k1)
-    l1 = running(x, u, pp, cp)
-    _observer_rhs(sdc, pp, obs, ob, xh, u, k1, x, s, o1)
+    call_rhs(kern, t, x, u, wh[2 * j], pp, k1)
+    l1 = call_running(kern, x, u, pp, cp)
+    _observer_rhs(kern, pp, obs, ob, xh, u, k1, x, s, o1)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k1[i]
         zs[i] = xh[i] + 0.5 * h * o1[i]
-    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
-    l2 = running(xs, u, pp, cp)
-    _observer_rhs(sdc, pp, obs, ob, zs, u, k2, xs, s, o2)
+    call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
+    l2 = call_running(kern, xs, u, pp, cp)
+    _observer_rhs(kern, pp, obs, ob, zs, u, k2, xs, s, o2)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k2[i]
         zs[i] = xh[i] + 0.5 * h * o2[i]
-    rhs(t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
-    l3 = running(xs, u, pp, cp)
-    _observer_rhs(sdc, pp, obs, ob, zs, u, k3, xs, s, o3)
+    call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
+    l3 = call_running(kern, xs, u, pp, cp)
+    _observer_rhs(kern, pp, obs, ob, zs, u, k3, xs, s, o3)
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
         zs[i] = xh[i] + h * o3[i]
-    rhs(t + h, xs, u, wh[2 * j + 2], pp, k4)
-    l4 = running(xs, u, pp, cp)
-    _observer_rhs(sdc, pp, obs, ob, zs, u, k4, xs, s, o4)
+    call_rhs(kern, t + h, xs, u, wh[2 * j + 2], pp, k4)
+    l4 = call_running(kern, xs, u, pp, cp)
+    _observer_rhs(kern, pp, obs, ob, zs, u, k4, xs, s, o4)
     for i in range(n):
         x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         xh[i] = xh[i] + (h / 6.0) * (o1[i] + 2.0 * o2[i] + 2.0 * o3[i] + o4[i])
     return cost + (h / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
 
 
-# -- specialised, cached loops -----------------------------------------------------------
-
-_LOOP_SOURCES = ("simulation/_loop.py", "simulation/_clock.py", "controllers/_kernel.py",
-                 "riccati/_sign.py", "riccati/_dense.py", "riccati/_dare.py")  # fmt: skip
-_LOOPS: dict[tuple[Any, ...], Callable[..., Any]] = {}
-
-
-def _nlqr_source_hash() -> str:
-    """Hash of the compiled code the loop inlines: numba does not notice when it changes."""
-    root = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256()
-    for rel in _LOOP_SOURCES:
-        h.update((root / rel).read_bytes())
-    return h.hexdigest()[:16]
-
-
-def _kernel_imports(plant: KernelPlant, cost: KernelCost) -> list[str] | None:
-    """Import lines that bind ``_sdc``, ``_rhs``, ``_weights`` and ``_running``, or None
-    when a kernel is not importable (then the loop is compiled in each process)."""
-    lines = ["from nlqr.model._codegen import import_generated"]
-    pk, ck = plant.kernels, cost.kernels
-    if pk.stem is not None:
-        lines += [
-            f"_pm = import_generated({pk.stem!r})",
-            "_sdc, _dist, _rhs = _pm.sdc, _pm.dist, _pm.rhs",
-        ]
-    else:
-        fns = plant.functions
-        for alias, fn in (("_sdc", fns.sdc), ("_dist", fns.dist), ("_rhs", fns.rhs)):
-            mod = module_of(fn)
-            if mod is None:
-                return None
-            lines.append(f"from {mod} import {fn.__name__} as {alias}")
-    if ck.stem is not None:
-        lines += [
-            f"_cm = import_generated({ck.stem!r})",
-            "_weights, _running = _cm.weights, _cm.running",
-        ]
-    else:
-        fns_c = cost.functions
-        for alias, fn in (("_weights", fns_c.weights), ("_running", fns_c.running)):
-            mod = module_of(fn)
-            if mod is None:
-                return None
-            lines.append(f"from {mod} import {fn.__name__} as {alias}")
-    return lines
+# -- the loop of a model ----------------------------------------------------------------
 
 
 def loop_for(plant: KernelPlant, cost: KernelCost) -> Callable[..., Any]:
     """The loop ``(problem, settings, buffers, out, observer, observer buffers) -> (stop,
-    sample, detail)`` for a model.
-
-    Cached on disk when every kernel is importable; otherwise a closure over
-    :func:`closed_loop_core` compiled once per process.
-    """
-    key = (plant.kernels, cost.kernels)
-    if key in _LOOPS:
-        return _LOOPS[key]
-    imports = _kernel_imports(plant, cost)
-    if imports is None:
-        fp, fc = plant.functions, cost.functions
-        model = LoopModel(fp.sdc, fp.dist, fp.rhs, fc.weights, fc.running)
-
-        def loop(
-            problem: LoopProblem, settings: LoopSettings, buf: LoopBuffers, out: LoopOutput,
-            obs: LoopObserver, ob: ObserverBuffers,
-        ) -> Any:  # fmt: skip
-            return closed_loop_core(*model, problem, settings, buf, out, obs, ob)
-
-    else:
-        source = "\n".join(
-            [
-                '"""A closed loop specialised to one model (generated by nlqr; do not edit)."""',
-                "import numba as nb",
-                "from nlqr.simulation._loop import closed_loop_core",
-                *imports,
-                "",
-                "",
-                "@nb.njit(cache=True, nogil=True)",
-                "def loop(problem, settings, buf, out, obs, ob):  # pragma: no cover",
-                "    return closed_loop_core(",
-                "        _sdc, _dist, _rhs, _weights, _running, problem, settings, buf, out,",
-                "        obs, ob,",
-                "    )",
-                "",
-            ]
-        )
-        stem = f"loop_{module_hash(source, _nlqr_source_hash())}"
-        loop = load_module(stem, source).loop
-    _LOOPS[key] = loop
-    return loop
+    sample, detail)`` of a model: :func:`closed_loop` with the model's kernel addresses."""
+    return partial(closed_loop, addresses_for(plant, cost))
