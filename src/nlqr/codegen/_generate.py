@@ -28,10 +28,11 @@ __all__ = ["GeneratedC", "generate_c", "write_c"]
 MAX_ITER = 100
 """Largest number of sign iterations per solve: the library's (``simulate_compiled``)."""
 
-FULL_UNROLL_MAX = 8
+FULL_UNROLL_MAX = 10
 """Largest kernel size whose loop nests are unrolled whole (innermost loops always are):
-at 2n = 8 that made the quarter car's cold step 1.4x faster; at 2n = 16 it made the code
-17 times larger (470 KB) and took 40 s to compile."""
+at 2n = 8 that made the quarter car's cold step 1.4x faster, and at 10 (its Lyapunov
+system, n(n+1)/2) the warm step 1.2x (19 % fewer instructions, 8.7 KB more code); at
+2n = 16 it made the code 17 times larger (470 KB) and took 40 s to compile."""
 
 _NAME = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
