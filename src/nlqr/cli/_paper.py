@@ -102,7 +102,7 @@ def paper_command(
     out = writable_dir(out)
     start = time.perf_counter()
     total = len(config.bump_a) * len(config.controllers)
-    # the first run compiles the loop on a cold numba cache (tens of seconds, once per machine)
+    # the first run compiles the loop on a cold numba cache (minutes, once per machine)
     with tqdm(total=total, desc="compiling (first run only)...", unit="run", leave=False) as bar:
 
         def step(a: float, name: str) -> None:
