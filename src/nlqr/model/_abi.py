@@ -167,36 +167,35 @@ def _wrapper_source(dims: dict[str, int], *, cache: bool) -> list[str]:
     return lines
 
 
+def _import_lines(stem: str | None, named: tuple[tuple[str, Any], ...]) -> list[str] | None:
+    """Lines binding each alias of ``named`` (alias, function): from the generated module
+    ``stem``, or from the function's own module; None when one is not importable."""
+    if stem is not None:
+        return [f"_m = import_generated({stem!r})"] + [
+            f"{alias} = _m.{alias[1:]}" for alias, _ in named
+        ]
+    lines = []
+    for alias, fn in named:
+        mod = module_of(fn)
+        if mod is None:
+            return None
+        lines.append(f"from {mod} import {fn.__name__} as {alias}")
+    return lines
+
+
 def _kernel_imports(plant: KernelPlant, cost: KernelCost) -> list[str] | None:
     """Import lines that bind ``_sdc``, ``_dist``, ``_rhs``, ``_weights`` and ``_running``,
     or None when a kernel is not importable."""
-    lines = ["from nlqr.model._codegen import import_generated"]
-    pk, ck = plant.kernels, cost.kernels
-    if pk.stem is not None:
-        lines += [
-            f"_pm = import_generated({pk.stem!r})",
-            "_sdc, _dist, _rhs = _pm.sdc, _pm.dist, _pm.rhs",
-        ]
-    else:
-        fns = plant.functions
-        for alias, fn in (("_sdc", fns.sdc), ("_dist", fns.dist), ("_rhs", fns.rhs)):
-            mod = module_of(fn)
-            if mod is None:
-                return None
-            lines.append(f"from {mod} import {fn.__name__} as {alias}")
-    if ck.stem is not None:
-        lines += [
-            f"_cm = import_generated({ck.stem!r})",
-            "_weights, _running = _cm.weights, _cm.running",
-        ]
-    else:
-        fns_c = cost.functions
-        for alias, fn in (("_weights", fns_c.weights), ("_running", fns_c.running)):
-            mod = module_of(fn)
-            if mod is None:
-                return None
-            lines.append(f"from {mod} import {fn.__name__} as {alias}")
-    return lines
+    fp, fc = plant.functions, cost.functions
+    own = _import_lines(
+        plant.kernels.stem, (("_sdc", fp.sdc), ("_dist", fp.dist), ("_rhs", fp.rhs))
+    )
+    cost_lines = _import_lines(
+        cost.kernels.stem, (("_weights", fc.weights), ("_running", fc.running))
+    )
+    if own is None or cost_lines is None:
+        return None
+    return ["from nlqr.model._codegen import import_generated", *own, *cost_lines]
 
 
 _ADDRESSES: dict[tuple[Any, ...], tuple[KernelAddresses, tuple[Any, ...]]] = {}
