@@ -72,3 +72,68 @@ def test_bad_observer() -> None:
         Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=[[0.0]])
     with pytest.raises(InputError, match="mx: expected shape"):
         Observer(ma=np.zeros((1, 2)), mx=np.eye(2), w=W, v=V)
+
+
+def test_coordinates_leave_the_gain_alone(model) -> None:  # type: ignore[no-untyped-def]
+    """The dual CARE solved in x = T z gives scipy's L of the posed problem, and the same
+    closed loop."""
+    T = np.array([[2.0, 1.0], [0.5, 3.0]])
+    plain = Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, gain="fixed")
+    moved = Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, gain="fixed", coordinates=T)
+    P = sl.solve_continuous_are(A.T, C.T, W, V)
+    L = P @ C.T @ np.linalg.inv(V)
+    kp = model[0].kernel_plant()
+    np.testing.assert_allclose(moved.fixed_gain(kp), L, rtol=1e-9)
+    sdre = _run(model, Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, coordinates=T))
+    np.testing.assert_allclose(sdre.x, _run(model, plain).x, rtol=0, atol=1e-10)
+    assert not sdre.diagnostics["observer_fallback"].any()
+
+
+def test_noise_follows_the_lyapunov_covariance(model) -> None:  # type: ignore[no-untyped-def]
+    """The sensor noise has the intensity V = density^2: with no process noise, the
+    steady-state error covariance X solves (A - LC) X + X (A - LC)' + L V L' = 0."""
+    plant, cost = model
+    density = 0.05
+    obs = Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V, noise_density=[density], seed=3,
+                   xhat0=X0)  # fmt: skip
+    res = simulate_compiled(plant, cost, t_final=40.0, x0=X0, control_rate=100.0, substeps=10,
+                            observer=obs)  # fmt: skip
+    e = (res.x - res.diagnostics["xhat"])[res.t > 2.0]
+    P = sl.solve_continuous_are(A.T, C.T, W, V)
+    L = P @ C.T @ np.linalg.inv(V)
+    X = sl.solve_continuous_lyapunov(A - L @ C, -(density**2) * L @ L.T)
+    np.testing.assert_allclose(np.sqrt(np.mean(e**2, axis=0)), np.sqrt(np.diag(X)), rtol=0.15)
+
+
+def test_filter_knows_the_input_limit() -> None:
+    """A plant whose true input saturates at 0.2: a filter told the limit converges
+    noise-free (its model is then the true plant); one that is not told does not."""
+    x1, x2, u = sp.symbols("x1 x2 u")
+    f = [x2, -2 * x1 - 0.5 * x2 + u]
+    sat = [x2, -2 * x1 - 0.5 * x2 + sp.Min(sp.Max(u, -0.2), 0.2)]
+    plant = SymbolicPlant(states=[x1, x2], inputs=[u], f=f, true_f=sat, name="obs_sat")
+    cost = SymbolicCost(plant, outputs={"x": [x1, x2], "u": u}, weights={"x": 10.0, "u": 1.0})
+    sensors = dict(ma=np.array([[0.0, 1.0], [0.0, 0.0]]), mx=np.array([[0.0, 0.0], [1.0, 0.0]]),
+                   w=100.0 * W, v=np.diag([1e-4, 1e-4]))  # fmt: skip
+    runs = {
+        told: simulate_compiled(
+            plant, cost, t_final=2.0, x0=X0, control_rate=100.0, substeps=10,
+            observer=Observer(**sensors, u_min=[-0.2] if told else None,
+                              u_max=[0.2] if told else None),
+        )
+        for told in (True, False)
+    }  # fmt: skip
+    assert np.max(np.abs(runs[True].u)) > 0.2  # the command saturates
+    for told, res in runs.items():
+        e = np.abs(res.x - res.diagnostics["xhat"])[res.t >= 1.0]
+        assert bool(np.max(e) < 1e-6) == told
+
+
+def test_observer_step_is_timed_apart(model) -> None:  # type: ignore[no-untyped-def]
+    plant, cost = model
+    obs = Observer(ma=np.zeros((1, 2)), mx=C, w=W, v=V)
+    res = simulate_compiled(plant, cost, t_final=0.1, x0=X0, timed=True, observer=obs)
+    assert np.all(res.diagnostics["observer_time"] > 0)
+    assert np.all(res.diagnostics["solve_time"] > 0)
+    untimed = _run(model, obs)
+    assert np.all(np.isnan(untimed.diagnostics["observer_time"]))

@@ -161,8 +161,11 @@ class LoopBuffers(NamedTuple):
 class LoopOutput(NamedTuple):
     """Histories: ``x`` (steps + 1, n), ``u`` (steps + 1, m), ``cost`` (steps + 1,) the
     running cost integral; per sample ``iterations``, ``residual``, ``fallback``,
-    ``warm`` and ``step_time`` (s; NaN untimed); ``xhat`` (steps + 1, n) the estimate
-    with output feedback (else (1, n), unused)."""
+    ``warm`` and ``step_time`` (s, the control step; NaN untimed); ``xhat``
+    (steps + 1, n) the estimate with output feedback (else (1, n), unused); per sample
+    ``obs_fallback`` (the dual CARE had no stabilizing solution; the last gain was
+    kept) and ``obs_time`` (s, the observer step: dual CARE and the filter's
+    integration over the sample; NaN untimed or without an observer)."""
 
     x: np.ndarray
     u: np.ndarray
@@ -173,6 +176,8 @@ class LoopOutput(NamedTuple):
     warm: np.ndarray
     step_time: np.ndarray
     xhat: np.ndarray
+    obs_fallback: np.ndarray
+    obs_time: np.ndarray
 
 
 class LoopObserver(NamedTuple):
@@ -180,7 +185,10 @@ class LoopObserver(NamedTuple):
     the sensor rows ``ma`` and ``mx`` (p, n), the filter's noise intensities ``w`` (n, n)
     and ``v`` (p, p), the sensor noise and bias at each sample ``noise`` (samples, p),
     held over the sample, the initial estimate ``xhat0`` (n,) and the gain ``gain`` (n, p)
-    (the fixed gain; the SDRE filter overwrites it)."""
+    (the fixed gain; the SDRE filter overwrites it, starting from it). The dual CARE is
+    solved in the coordinates x = T z: ``t`` (n, n) is T, ``tinv`` its inverse, and
+    ``w`` is given in those coordinates (T^-1 W T^-T). ``u_lo``, ``u_hi`` (m,): the
+    input limits the filter knows (it integrates its model with clip(u, u_lo, u_hi))."""
 
     mode: int
     ma: np.ndarray
@@ -190,6 +198,10 @@ class LoopObserver(NamedTuple):
     noise: np.ndarray
     xhat0: np.ndarray
     gain: np.ndarray
+    t: np.ndarray
+    tinv: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
 
 
 class ObserverBuffers(NamedTuple):
@@ -212,14 +224,21 @@ class ObserverBuffers(NamedTuple):
     k4: np.ndarray  # (n,) the plant's fourth stage
     y: np.ndarray  # (p,) reading
     ws: Any  # the dual CARE's Workspace (n, p)
+    uf: np.ndarray  # (m,) the input the filter integrates, clip(u, u_lo, u_hi)
+    tmp: np.ndarray  # (n, n) T^-1 A, then scratch
+    sx: np.ndarray  # (4 substeps, n) the plant's state at each RK4 stage of a sample
+    sd: np.ndarray  # (4 substeps, n) and its derivative there
+    tb: np.ndarray  # (2,) int64, the clock's struct timespec
 
 
-def make_observer_buffers(n: int, m: int, p: int) -> ObserverBuffers:
-    """Observer work arrays for n states, m inputs and p sensors."""
+def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> ObserverBuffers:
+    """Observer work arrays for n states, m inputs, p sensors and ``substeps`` RK4
+    steps per sample."""
     z = np.zeros
     return ObserverBuffers(
         z(n), z((n, n)), z((n, p)), z((n, p)), z((p, n)), z((n, n)), z((n, n)), z((n, n)),
         z((n, m)), z(n), z(n), z(n), z(n), z(n), z(n), z(p), _sign.make_workspace(n, p),
+        z(m), z((n, n)), z((4 * substeps, n)), z((4 * substeps, n)), z(2, dtype=np.int64),
     )  # fmt: skip
 
 
@@ -227,7 +246,8 @@ def no_observer(n: int, m: int) -> tuple[LoopObserver, ObserverBuffers]:
     """The records of a full-state-feedback run (one sensor, never read)."""
     z = np.zeros
     obs = LoopObserver(OBS_NONE, z((1, n)), z((1, n)), z((n, n)), z((1, 1)), z((1, 1)), z(n),
-                       z((n, 1)))  # fmt: skip
+                       z((n, 1)), np.eye(n), np.eye(n), np.full(m, -np.inf),
+                       np.full(m, np.inf))  # fmt: skip
     return obs, make_observer_buffers(n, m, 1)
 
 
@@ -257,6 +277,8 @@ def make_output(
         warm=np.zeros(samples, dtype=np.bool_),
         step_time=np.full(samples, np.nan),
         xhat=np.full((steps + 1 if observed else 1, n), np.nan),
+        obs_fallback=np.zeros(samples, dtype=np.bool_),
+        obs_time=np.full(samples, np.nan),
     )
 
 
@@ -356,21 +378,27 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
                     )  # fmt: skip
         else:
             u[:] = 0.0
-        if obs.mode == OBS_SDRE:
-            _observer_gain(obs, ob, buf.a, settings)
         if settings.timed:
             out.step_time[s] = monotonic(buf.tbuf) - t_start
         for j in range(s * sub, (s + 1) * sub):
             if observed:
-                cost = _rk4_step_observed(kern, problem, buf, obs, ob, s, j, h, cost)
-                for i in range(n):
-                    out.xhat[j + 1, i] = ob.xh[i]
+                cost = _rk4_step_recorded(kern, problem, buf, ob, j - s * sub, j, h, cost)
             else:
                 cost = _rk4_step(kern, problem, buf, j, h, cost)
             for i in range(n):
                 out.x[j + 1, i] = x[i]
             out.u[j, :] = u
             out.cost[j + 1] = cost
+        if observed:
+            # the observer step, after the sample: the dual CARE at the estimate the
+            # controller used (A(xh) is still in buf.a), then the filter over the sample
+            # with the readings taken at the plant's RK4 stages
+            t_obs = monotonic(ob.tb) if settings.timed else 0.0
+            if obs.mode == OBS_SDRE:
+                out.obs_fallback[s] = not _observer_gain(obs, ob, buf.a, settings)
+            _observer_sample(kern, pp, obs, ob, u, s, sub, h, out)
+            if settings.timed:
+                out.obs_time[s] = monotonic(ob.tb) - t_obs
     out.u[out.u.shape[0] - 1, :] = u
     return COMPLETED, samples, 0
 
@@ -457,27 +485,48 @@ def _rk4_step(kern, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
 def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``); keeps the last
-    gain when the sample has no stabilizing solution."""
+    """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``), solved in the
+    coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Returns whether the
+    sample had a stabilizing solution; without one the last gain is kept."""
     n = a.shape[0]
     p = obs.ma.shape[0]
-    for i in range(n):
+    tmp = ob.tmp
+    for i in range(n):  # T^-1 A
         for j in range(n):
-            ob.at[i, j] = a[j, i]
-    for r in range(p):
+            acc = 0.0
+            for k in range(n):
+                acc += obs.tinv[i, k] * a[k, j]
+            tmp[i, j] = acc
+    for i in range(n):  # at = (T^-1 A T)'
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += tmp[i, k] * obs.t[k, j]
+            ob.at[j, i] = acc
+    for r in range(p):  # C = M_a A + M_x, then ct = (C T)'
         for j in range(n):
             acc = obs.mx[r, j]
             for k in range(n):
                 acc += obs.ma[r, k] * a[k, j]
+            tmp[0, j] = acc
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += tmp[0, k] * obs.t[k, j]
             ob.ct[j, r] = acc
     status, _, _, _, _ = sdre_solve(
         ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
         settings.res_tol, False, ob.ws, ob.acl, ob.po, ob.kt,
     )  # fmt: skip
-    if status == _sign.OK:
-        for i in range(n):
-            for r in range(p):
-                obs.gain[i, r] = ob.kt[r, i]
+    if status != _sign.OK:
+        return False
+    for i in range(n):
+        for r in range(p):
+            acc = 0.0
+            for k in range(n):
+                acc += obs.t[i, k] * ob.kt[r, k]
+            obs.gain[i, r] = acc
+    return True
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
@@ -508,40 +557,72 @@ def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-u
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _rk4_step_observed(kern, problem, buf, obs, ob, s, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`_rk4_step` with the filter integrated in the same stages: each stage's
-    reading comes from the plant's state and derivative at that stage."""
+def _rk4_step_recorded(kern, problem, buf, ob, jj, j, h, cost):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`_rk4_step` that also keeps the plant's state and derivative at each of its
+    four stages (rows 4 jj to 4 jj + 3 of ``ob.sx`` and ``ob.sd``), the readings of the
+    filter's integration over the sample (:func:`_observer_sample`)."""
     x, u, xs = buf.x, buf.u, buf.xs
     k1, k2, k3, k4 = buf.k1, buf.k2, buf.k3, ob.k4
-    o1, o2, o3, o4, zs, xh = ob.o1, ob.o2, ob.o3, ob.o4, ob.zs, ob.xh
     pp, cp, wh = problem.pp, problem.cp, problem.w_half
+    sx, sd = ob.sx, ob.sd
     n = x.shape[0]
     t = j * h
+    r = 4 * jj
     call_rhs(kern, t, x, u, wh[2 * j], pp, k1)
     l1 = call_running(kern, x, u, pp, cp)
-    _observer_rhs(kern, pp, obs, ob, xh, u, k1, x, s, o1)
     for i in range(n):
+        sx[r, i] = x[i]
+        sd[r, i] = k1[i]
         xs[i] = x[i] + 0.5 * h * k1[i]
-        zs[i] = xh[i] + 0.5 * h * o1[i]
     call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k2)
     l2 = call_running(kern, xs, u, pp, cp)
-    _observer_rhs(kern, pp, obs, ob, zs, u, k2, xs, s, o2)
     for i in range(n):
+        sx[r + 1, i] = xs[i]
+        sd[r + 1, i] = k2[i]
         xs[i] = x[i] + 0.5 * h * k2[i]
-        zs[i] = xh[i] + 0.5 * h * o2[i]
     call_rhs(kern, t + 0.5 * h, xs, u, wh[2 * j + 1], pp, k3)
     l3 = call_running(kern, xs, u, pp, cp)
-    _observer_rhs(kern, pp, obs, ob, zs, u, k3, xs, s, o3)
     for i in range(n):
+        sx[r + 2, i] = xs[i]
+        sd[r + 2, i] = k3[i]
         xs[i] = x[i] + h * k3[i]
-        zs[i] = xh[i] + h * o3[i]
     call_rhs(kern, t + h, xs, u, wh[2 * j + 2], pp, k4)
     l4 = call_running(kern, xs, u, pp, cp)
-    _observer_rhs(kern, pp, obs, ob, zs, u, k4, xs, s, o4)
     for i in range(n):
+        sx[r + 3, i] = xs[i]
+        sd[r + 3, i] = k4[i]
         x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        xh[i] = xh[i] + (h / 6.0) * (o1[i] + 2.0 * o2[i] + 2.0 * o3[i] + o4[i])
     return cost + (h / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _observer_sample(kern, pp, obs, ob, u, s, sub, h, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The filter over sample ``s``: ``sub`` RK4 steps of h, in the same stages as the
+    plant's (:func:`_rk4_step_recorded`), each stage's reading from the plant's state
+    and derivative at that stage; the input is clip(u, u_lo, u_hi). Writes the estimate
+    after each step into ``out.xhat``."""
+    n = ob.xh.shape[0]
+    uf = ob.uf
+    for k in range(uf.shape[0]):
+        uf[k] = min(max(u[k], obs.u_lo[k]), obs.u_hi[k])
+    o1, o2, o3, o4, zs, xh = ob.o1, ob.o2, ob.o3, ob.o4, ob.zs, ob.xh
+    sx, sd = ob.sx, ob.sd
+    for jj in range(sub):
+        r = 4 * jj
+        _observer_rhs(kern, pp, obs, ob, xh, uf, sd[r], sx[r], s, o1)
+        for i in range(n):
+            zs[i] = xh[i] + 0.5 * h * o1[i]
+        _observer_rhs(kern, pp, obs, ob, zs, uf, sd[r + 1], sx[r + 1], s, o2)
+        for i in range(n):
+            zs[i] = xh[i] + 0.5 * h * o2[i]
+        _observer_rhs(kern, pp, obs, ob, zs, uf, sd[r + 2], sx[r + 2], s, o3)
+        for i in range(n):
+            zs[i] = xh[i] + h * o3[i]
+        _observer_rhs(kern, pp, obs, ob, zs, uf, sd[r + 3], sx[r + 3], s, o4)
+        j = s * sub + jj
+        for i in range(n):
+            xh[i] = xh[i] + (h / 6.0) * (o1[i] + 2.0 * o2[i] + 2.0 * o3[i] + o4[i])
+            out.xhat[j + 1, i] = xh[i]
 
 
 # -- the loop of a model ----------------------------------------------------------------

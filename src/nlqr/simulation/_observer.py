@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..exceptions import InputError
+from ..exceptions import InputError, NLQRError
 from ..model import KernelPlant
 from ..riccati import solve_care
 from . import _loop
@@ -46,7 +46,19 @@ class Observer:
     with L = P C' V^-1, C(x) = M_a A(x) + M_x, and P the solution of the dual CARE
     A P + P A' - P C' V^-1 C P + W = 0: at the estimate at every sample, by the
     compiled sign kernel (``gain="sdre"``), or once at the origin (``gain="fixed"``, a
-    steady-state Kalman-Bucy filter of the linearised car).
+    steady-state Kalman-Bucy filter of the linearised car). The SDRE filter starts from
+    the fixed gain and keeps its last gain at a sample whose dual CARE has no
+    stabilizing solution (counted in ``diagnostics["observer_fallback"]``).
+
+    The dual CARE is solved in the coordinates x = T z of ``coordinates`` (default
+    T = I): A_z = T^-1 A T, C_z = C T, W_z = T^-1 W T^-T, and L = T L_z. The gain is the
+    same in any coordinates in exact arithmetic; the choice matters to the sign
+    iteration. On the quarter car with only relative sensors, the absolute level of the
+    body, the wheel and the road is known only through the road state's slow leak, so
+    in absolute coordinates P is nearly singular (a common-mode variance of about
+    (0.1 m)^2 beside deflections known to micrometres) and the iteration fails; in
+    relative coordinates (deflection, tyre deflection, road) it converges
+    (:func:`nlqr.experiments.suspension.relative_coordinates`).
 
     Parameters
     ----------
@@ -65,6 +77,12 @@ class Observer:
         Initial estimate (default zero).
     seed : int
         Seed of the noise.
+    coordinates : array_like (n, n), optional
+        T, invertible: the coordinates x = T z in which the dual CARE is solved
+        (default the identity).
+    u_min, u_max : array_like (m,), optional
+        Input limits the filter knows: it integrates its model with clip(u, u_min,
+        u_max), the force a saturating actuator applies (default unlimited).
     """
 
     ma: Any
@@ -76,6 +94,9 @@ class Observer:
     gain: Literal["sdre", "fixed"] = "sdre"
     xhat0: Any = None
     seed: int = 0
+    coordinates: Any = None
+    u_min: Any = None
+    u_max: Any = None
     p: int = field(default=0, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -93,6 +114,19 @@ class Observer:
         object.__setattr__(self, "bias", _matrix("bias", bias, (p,)))
         x0 = np.zeros(n) if self.xhat0 is None else self.xhat0
         object.__setattr__(self, "xhat0", _matrix("xhat0", x0, (n,)))
+        t = np.eye(n) if self.coordinates is None else self.coordinates
+        t = _matrix("coordinates", t, (n, n))
+        if np.linalg.cond(t) > 1e12:
+            raise InputError("coordinates: expected an invertible (n, n) matrix, found a "
+                             "singular one")  # fmt: skip
+        object.__setattr__(self, "coordinates", t)
+        for name in ("u_min", "u_max"):
+            value = getattr(self, name)
+            if value is not None:
+                arr = np.array(value, dtype=np.float64).reshape(-1)
+                if arr.size == 0 or np.any(np.isnan(arr)):
+                    raise InputError(f"{name}: expected (m,) limits, found {value!r}")
+                object.__setattr__(self, name, arr)
         object.__setattr__(self, "p", p)
         if self.gain not in ("sdre", "fixed"):
             raise InputError(f"gain: expected 'sdre' or 'fixed', found {self.gain!r}")
@@ -103,30 +137,61 @@ class Observer:
         except np.linalg.LinAlgError:
             raise InputError("v: expected a positive definite measurement intensity") from None
 
+    def _limits(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.full(m, -np.inf) if self.u_min is None else np.broadcast_to(self.u_min, m)
+        hi = np.full(m, np.inf) if self.u_max is None else np.broadcast_to(self.u_max, m)
+        if lo.shape != (m,) or hi.shape != (m,) or np.any(lo > hi):
+            raise InputError(f"u_min, u_max: expected ({m},) limits with u_min <= u_max, "
+                             f"found {self.u_min!r}, {self.u_max!r}")  # fmt: skip
+        return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+
     def records(
-        self, plant: KernelPlant, samples: int, rate: float
+        self, plant: KernelPlant, samples: int, rate: float, substeps: int = 1
     ) -> tuple[_loop.LoopObserver, _loop.ObserverBuffers]:
-        """The loop's records for ``samples`` samples at ``rate`` Hz."""
+        """The loop's records for ``samples`` samples at ``rate`` Hz, ``substeps`` RK4
+        steps per sample.
+
+        Raises
+        ------
+        nlqr.InputError
+            Sensor rows that do not fit the plant; with ``gain="fixed"``, a dual CARE at
+            the origin without a stabilizing solution (the reason is in the message).
+        """
         n, m = plant.n_states, plant.n_inputs
         if self.ma.shape[1] != n:
             raise InputError(f"ma: expected {n} columns (the plant's states), found "
                              f"{self.ma.shape[1]}")  # fmt: skip
+        lo, hi = self._limits(m)
         rng = np.random.default_rng(self.seed)
         noise = self.bias + self.noise_density * np.sqrt(rate) * rng.standard_normal(
             (samples, self.p)
         )
-        gain = np.zeros((n, self.p))
         if self.gain == "fixed":
             gain = self.fixed_gain(plant)
+        else:  # start from the origin's gain, or zero when it has none
+            try:
+                gain = self.fixed_gain(plant)
+            except NLQRError:
+                gain = np.zeros((n, self.p))
         mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
+        t = self.coordinates
+        tinv = np.linalg.inv(t)
+        w_z = tinv @ self.w @ tinv.T
         obs = _loop.LoopObserver(
-            mode, self.ma, self.mx, self.w, self.v, np.ascontiguousarray(noise),
-            self.xhat0.copy(), gain,
+            mode, self.ma, self.mx, 0.5 * (w_z + w_z.T), self.v,
+            np.ascontiguousarray(noise), self.xhat0.copy(), gain, t, tinv, lo, hi,
         )  # fmt: skip
-        return obs, _loop.make_observer_buffers(n, m, self.p)
+        return obs, _loop.make_observer_buffers(n, m, self.p, substeps)
 
     def fixed_gain(self, plant: KernelPlant) -> np.ndarray:
-        """L (n, p) of the steady-state Kalman-Bucy filter of the model at the origin."""
+        """L (n, p) of the steady-state Kalman-Bucy filter of the model at the origin.
+
+        The dual CARE is solved by :func:`nlqr.solve_care` (the sign kernel, with its
+        symplectic balancing) in the coordinates of ``coordinates``.
+        """
         a, _ = plant.matrices(np.zeros(plant.n_states))
-        c = self.ma @ a + self.mx
-        return solve_care(a.T, c.T, self.w, self.v).K.T
+        t = self.coordinates
+        tinv = np.linalg.inv(t)
+        c = (self.ma @ a + self.mx) @ t
+        w_z = tinv @ self.w @ tinv.T
+        return t @ solve_care((tinv @ a @ t).T, c.T, 0.5 * (w_z + w_z.T), self.v).K.T

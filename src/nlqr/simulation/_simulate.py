@@ -439,7 +439,11 @@ def simulate_compiled(
     observer : Observer, optional
         Output feedback: the controller uses the estimate of this filter, which runs in
         the same compiled loop (:class:`~nlqr.simulation.Observer`); the estimate is in
-        ``diagnostics["xhat"]`` (steps + 1, n). Default: full-state feedback.
+        ``diagnostics["xhat"]`` (steps + 1, n), the samples whose dual CARE kept the last
+        gain in ``diagnostics["observer_fallback"]`` and, with ``timed``, the observer
+        step's wall time (dual CARE and the filter's integration over the sample) in
+        ``diagnostics["observer_time"]`` (s); ``solve_time`` is then the control step
+        alone. Default: full-state feedback.
 
     Returns
     -------
@@ -486,7 +490,7 @@ def simulate_compiled(
     elif not isinstance(observer, Observer):
         raise InputError(f"observer: expected an Observer, found {type(observer).__name__}")
     else:
-        obs, obuf = observer.records(kp, samples, 1.0 / period)
+        obs, obuf = observer.records(kp, samples, 1.0 / period, substeps)
     problem = _loop.LoopProblem(kp.param_values, cost.param_values, x, w_half, w_preview)
     settings = _loop.LoopSettings(
         h, substeps, controller == "sdre", bool(warm_start), bool(timed),
@@ -520,6 +524,8 @@ def simulate_compiled(
     }
     if observer is not None:
         diagnostics["xhat"] = out.xhat
+        diagnostics["observer_fallback"] = out.obs_fallback
+        diagnostics["observer_time"] = out.obs_time
     _report_fallbacks(out.fallback, on_fallback)
     w = w_half[::2]
     return SimulationResult(
