@@ -121,10 +121,15 @@ def test_cli_small_study(tmp_path, capsys) -> None:  # type: ignore[no-untyped-d
     df = pd.read_csv(out / "metrics.csv", keep_default_na=False)
     assert list(df.columns[: len(CONTRACT)]) == CONTRACT[:5] + list(df.columns[5 : len(CONTRACT)])
     assert set(CONTRACT) <= set(df.columns)
-    assert len(df) == 4 and set(df["feedback"]) == {"state"} and set(df["error"]) == {""}
+    assert len(df) == 8 and set(df["error"]) == {""}
+    by = df.groupby("feedback")["controller"].apply(set).to_dict()
+    assert by == {"state": {"passive", "cw"}, "observer": {"cw"}, "observer-fixed": {"cw"}}
     assert df["peak_abs_force"].max() <= 3000.0
+    assert (df[df["feedback"] != "state"]["observer_fallbacks"].astype(float) == 0).all()
     report = (out / "report.md").read_text()
     assert "F_max = 3000 N" in report
+    assert "### Output feedback against full state" in report
+    assert (out / "observer_comfort.png").is_file()
     for line in report.splitlines():
         if line.startswith("!["):
             assert (out / line.split("(")[1].rstrip(")")).is_file()

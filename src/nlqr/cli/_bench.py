@@ -121,6 +121,12 @@ def bench_command(
         f"with it and {out['preview_s'] * 1e3:.0f} ms of road preview: "
         f"{out['preview_step_us_p50']:.1f} us"
     )
+    echo(
+        f"output feedback ({out['observer_scenario']}): control step p50 "
+        f"{out['observer_control_step_us_p50']:.1f} us, observer step (dual CARE + filter) "
+        f"{out['observer_step_us_p50']:.1f} us, together {out['observer_total_step_us_p50']:.1f}"
+        f" us: {out['observer_step_ratio']:.2f}x the control step (same run; target <= 2x)"
+    )
     if "nmpc_step_ms_p50" in out:
         echo(
             f"NMPC baseline (CasADi + IPOPT, {out['nmpc_horizon_s'] * 1e3:.0f} ms horizon, road "

@@ -54,6 +54,22 @@ def _overrides(pairs: tuple[str, ...]) -> dict[str, float | str]:
     help="ideal or limited (repeat for several).",
 )
 @click.option(
+    "--feedback",
+    "feedbacks",
+    multiple=True,
+    default=("state", "observer", "observer-fixed"),
+    show_default=True,
+    help="state, observer (SDRE filter) or observer-fixed (fixed-gain filter); repeat.",
+)
+@click.option(
+    "--observer-actuator",
+    "observer_actuators",
+    multiple=True,
+    default=("limited",),
+    show_default=True,
+    help="Actuators whose SDRE controllers also run with the filters (repeat).",
+)
+@click.option(
     "--a",
     "bump_a",
     type=float,
@@ -103,10 +119,12 @@ def _overrides(pairs: tuple[str, ...]) -> dict[str, float | str]:
 )
 def suspension_command(
     out: Path, controllers: tuple[str, ...], actuators: tuple[str, ...],
+    feedbacks: tuple[str, ...], observer_actuators: tuple[str, ...],
     bump_a: tuple[float, ...], road_classes: tuple[str, ...], speeds: tuple[float, ...],
     iso_duration: float, bump_duration: float, seed: int, sets: tuple[str, ...],
 ) -> None:  # fmt: skip
-    """The realistic suspension: actuator limit and lag, unilateral tyre, road holding."""
+    """The realistic suspension: actuator limit and lag, unilateral tyre, road holding,
+    output feedback."""
     from ..experiments.suspension import (
         SuspensionConfig,
         run_suspension_study,
@@ -117,6 +135,7 @@ def suspension_command(
 
     config = SuspensionConfig(
         controllers=controllers, actuators=actuators, bump_a=bump_a,  # type: ignore[arg-type]
+        feedbacks=feedbacks, observer_actuators=observer_actuators,  # type: ignore[arg-type]
         road_classes=road_classes, speeds=speeds, iso_duration=iso_duration,
         bump_duration=bump_duration, seed=seed, overrides=_overrides(sets),
         figure_class=road_classes[-1] if road_classes else "D",
@@ -129,7 +148,9 @@ def suspension_command(
               leave=False) as bar:  # fmt: skip
 
         def step(case: Mapping[str, Any]) -> None:
-            bar.set_postfix_str(f"{case['actuator']} {case['controller']} {case['road']}")
+            bar.set_postfix_str(
+                f"{case['actuator']} {case['controller']} {case['feedback']} {case['road']}"
+            )
             bar.update()
 
         study = run_suspension_study(config, on_run=step)

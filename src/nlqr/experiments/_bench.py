@@ -14,7 +14,13 @@ The scenario is the seed's SDW quarter car at 1 kHz over the 11 cm bump (a = 0.0
   python-control's ``care`` (slycot) as the CARE solver, and with nlqr's sign method,
   each the best of several runs too;
 * the first-call time of the compiled loop in this process (compile, or load from
-  numba's on-disk cache) on its own.
+  numba's on-disk cache) on its own;
+* output feedback: the realistic car (3.5 kN, 1/30 s lag, unilateral tyre) with the
+  study's SDW + road holding and the SDRE Kalman-Bucy filter on its three noisy sensors
+  (``nlqr suspension``'s ``feedback = observer``), over the same bump: in the same
+  timed run, the control step alone (matrices + CARE + gain) and the observer step
+  (the dual CARE at the estimate and the filter's integration over the sample, all
+  its RK4 stages), and their ratio (control + observer) / control at the median.
 """
 
 from __future__ import annotations
@@ -173,7 +179,44 @@ def _wall(fn: Callable[[], object], repeats: int, progress: Callable[[str], None
 def bench_stages(settings: BenchSettings) -> int:
     """How many times :func:`run_bench` calls its ``progress`` callback."""
     loops = 3 * settings.python_repeats if settings.python_loops else 0
-    return 2 + 5 * settings.repeats + loops + int(settings.nmpc)
+    return 2 + 6 * settings.repeats + loops + int(settings.nmpc)
+
+
+def _observer_figures(
+    duration: float, a: float, repeats: int, progress: Callable[[str], None]
+) -> dict[str, Any]:
+    """Control step and observer step of the same timed runs (see the module notes)."""
+    from .suspension import build_case, suspension_observer
+    from .suspension._runner import case_defaults
+
+    case = case_defaults()
+    case.update(road="bump", a=a, duration=duration, actuator="limited", controller="sdw_rh",
+                feedback="observer", control_rate=1000.0, substeps=10)  # fmt: skip
+    car, cost, road = build_case(case)
+    observer = suspension_observer(car, case, gain="sdre", seed=0)
+    w = car.road_input(road)
+    simulate_compiled(car, cost, w, t_final=0.01, observer=observer)  # kernels, once
+    runs = []
+    for _ in range(repeats):
+        res = simulate_compiled(car, cost, w, t_final=duration, timed=True, observer=observer,
+                                on_fallback="ignore")  # fmt: skip
+        control = res.diagnostics["solve_time"] * 1e6
+        obs = res.diagnostics["observer_time"] * 1e6
+        runs.append((float(np.median(control)), float(np.median(obs)),
+                     float(np.median(control + obs)),
+                     float(np.mean(res.diagnostics["observer_fallback"]))))  # fmt: skip
+        progress("observer runs")
+    best = min(runs, key=lambda r: r[2])
+    return {
+        "observer_scenario": "realistic car (3.5 kN, 1/30 s lag, unilateral tyre), SDW + road "
+        "holding, SDRE filter on body and wheel accelerometers and a deflection sensor",
+        "observer_control_step_us_p50": best[0],
+        "observer_step_us_p50": best[1],
+        "observer_total_step_us_p50": best[2],
+        "observer_step_ratio": best[2] / best[0],
+        "observer_step_ratio_all_runs": [r[2] / r[0] for r in runs],
+        "observer_dual_fallbacks": best[3],
+    }
 
 
 def _no_progress(stage: str) -> None:
@@ -254,6 +297,7 @@ def run_bench(
         out[f"{key}_step_us_p50"] = min(step_runs)
         out[f"{key}_fallbacks"] = res.fallbacks
     out["preview_s"] = PREVIEW_S
+    out.update(_observer_figures(s.duration, s.a, s.repeats, progress))
     if s.nmpc:
         out.update(_nmpc_figures(car, road, min(s.duration, 0.2)))
         out["nmpc_over_sdre_preview_step"] = (

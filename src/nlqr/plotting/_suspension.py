@@ -65,7 +65,8 @@ def _histories(
 
 
 def _summary(study: SuspensionStudy, path: Path) -> Path | None:
-    df = study.metrics[study.metrics["road"].str.startswith("iso")]
+    m = study.metrics
+    df = m[m["road"].str.startswith("iso") & (m["feedback"] == "state")]
     if df.empty:
         return None
     classes = sorted(df["road"].unique())
@@ -95,13 +96,16 @@ def _summary(study: SuspensionStudy, path: Path) -> Path | None:
             if i == len(rows) - 1:
                 ax.set_xlabel("speed (m/s)")
     axes[0, 0].legend(fontsize=7, loc="best")
-    fig.suptitle("Comfort and road holding on ISO 8608 roads (dashed: ideal, solid: limited)")
+    fig.suptitle(
+        "Comfort and road holding on ISO 8608 roads, full state (dashed: ideal, solid: limited)"
+    )
     fig.savefig(path, dpi=100)
     return path
 
 
 def _tradeoff(study: SuspensionStudy, path: Path) -> Path | None:
-    df = study.metrics[study.metrics["road"].str.startswith("iso")]
+    m = study.metrics
+    df = m[m["road"].str.startswith("iso") & (m["feedback"] == "state")]
     if df.empty:
         return None
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")
@@ -123,13 +127,57 @@ def _tradeoff(study: SuspensionStudy, path: Path) -> Path | None:
     return path
 
 
+def _observer(study: SuspensionStudy, path: Path) -> Path | None:
+    """Wk(filter) / Wk(state) of every filter run, by road, with the issue's 20 % line."""
+    from ..experiments.suspension import observer_rows
+
+    obs = observer_rows(study)
+    if obs.empty:
+        return None
+
+    def label(road: str, speed: float) -> str:
+        return road if speed != speed else f"{road}\n{speed:g} m/s"  # NaN: a bump
+
+    tags = [label(r, v) for r, v in zip(obs["road"], obs["speed"], strict=True)]
+    order = list(dict.fromkeys(sorted(tags)))
+    pos = {t: i for i, t in enumerate(order)}
+    obs = obs.assign(tag=tags)
+    fig = Figure(figsize=(max(7.0, 0.7 * len(order) + 3.0), 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    shift = {"cw": -0.2, "sdw": 0.0, "sdw_rh": 0.2}
+    for (name, feedback), sel in obs.groupby(["controller", "feedback"], sort=False):
+        x = [pos[t] + shift.get(str(name), 0.0) + (0.06 if feedback != "observer" else 0.0)
+             for t in sel["tag"]]  # fmt: skip
+        style = _STYLE[str(name)]
+        if feedback == "observer":
+            ax.scatter(x, sel["comfort ratio"], marker="o", color=style["color"],
+                       label=f"{style['label']}, SDRE filter")  # fmt: skip
+        else:
+            ax.scatter(x, sel["comfort ratio"], marker="s", facecolors="none",
+                       edgecolors=style["color"],
+                       label=f"{style['label']}, fixed gain")  # fmt: skip
+    ax.axhline(1.0, color="k", linewidth=0.7)
+    ax.axhline(1.2, color="tab:red", linewidth=0.9, linestyle="--", label="+20 % (issue 13)")
+    ax.set_xticks(range(len(order)))
+    ax.set_xticklabels(order, fontsize=7)
+    ax.set_ylabel("Wk RMS with the filter / with full state")
+    ax.set_title(
+        "Output feedback: comfort against full-state feedback (same controller, car, road)"
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.savefig(path, dpi=100)
+    return path
+
+
 def plot_suspension_figures(study: SuspensionStudy, out_dir: Path) -> list[Path]:
     """Write the study's PNGs into ``out_dir``; returns their paths.
 
     One figure of time histories per bump and for the ISO road of
     ``config.figure_class`` at ``config.figure_speed`` (body acceleration, travel with
     its limits, applied force with F_max, contact force), the metrics against speed for
-    every ISO class, and comfort against dynamic tyre load for every ISO run.
+    every ISO class, comfort against dynamic tyre load for every ISO run, and the
+    comfort of every filter run against full state.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     cfg = study.config
@@ -150,7 +198,8 @@ def plot_suspension_figures(study: SuspensionStudy, out_dir: Path) -> list[Path]
             f"({window[0]:g}-{window[1]:g} s shown)",
             out_dir / f"iso_{cfg.figure_class}_{cfg.figure_speed:g}.png", window=window,
         ))  # fmt: skip
-    for fn, name in ((_summary, "iso_summary.png"), (_tradeoff, "comfort_road_holding.png")):
+    for fn, name in ((_summary, "iso_summary.png"), (_tradeoff, "comfort_road_holding.png"),
+                     (_observer, "observer_comfort.png")):  # fmt: skip
         p = fn(study, out_dir / name)
         if p is not None:
             paths.append(p)

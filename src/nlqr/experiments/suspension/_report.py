@@ -9,7 +9,7 @@ import pandas as pd
 
 from ._study import SuspensionStudy
 
-__all__ = ["road_holding_rows", "write_report"]
+__all__ = ["observer_rows", "road_holding_rows", "write_report"]
 
 _COLUMNS = {
     "wk_rms_accel": "Wk RMS (m/s²)",
@@ -24,13 +24,14 @@ _COLUMNS = {
 
 
 def _table(df: pd.DataFrame, columns: dict[str, str]) -> str:
-    out = df[["actuator", "controller", *columns]].rename(columns=columns)
+    out = df[["actuator", "controller", "feedback", *columns]].rename(columns=columns)
     return out.to_markdown(index=False, floatfmt=".4g")
 
 
 def road_holding_rows(study: SuspensionStudy, roads: Sequence[str], speed: float) -> pd.DataFrame:
-    """SDW + road holding against CW on ``roads`` at ``speed``: one row per (road, actuator)."""
-    df = study.metrics
+    """SDW + road holding against CW on ``roads`` at ``speed``: one row per (road, actuator),
+    full-state feedback."""
+    df = study.metrics[study.metrics["feedback"] == "state"]
     rows = []
     for road in roads:
         for actuator in study.config.actuators:
@@ -49,6 +50,61 @@ def road_holding_rows(study: SuspensionStudy, roads: Sequence[str], speed: float
                 "comfort cost": rh["wk_rms_accel"] / cw["wk_rms_accel"] - 1.0,
             })  # fmt: skip
     return pd.DataFrame(rows)
+
+
+def observer_rows(study: SuspensionStudy) -> pd.DataFrame:
+    """Each filter run against the same controller, actuator and road with full state:
+    one row per run with ``comfort ratio`` = Wk(filter) / Wk(state)."""
+    df = study.metrics[study.metrics["error"] == ""]
+    keys = ["controller", "road", "speed", "actuator"]
+    state = df[df["feedback"] == "state"].set_index(keys)
+    rows = []
+    for _, r in df[df["feedback"] != "state"].iterrows():
+        key = tuple(r[k] for k in keys)
+        if key not in state.index:
+            continue
+        ref = state.loc[key]
+        rows.append({
+            "feedback": r["feedback"], "actuator": r["actuator"], "controller": r["controller"],
+            "road": r["road"], "speed": r["speed"],
+            "Wk state": ref["wk_rms_accel"], "Wk filter": r["wk_rms_accel"],
+            "comfort ratio": r["wk_rms_accel"] / ref["wk_rms_accel"],
+            "dyn. tyre load ratio": r["dynamic_tyre_load"] / ref["dynamic_tyre_load"],
+            "RMS v1 error (m/s)": r["rms_velocity_error"],
+            "dual fallbacks": r["observer_fallbacks"],
+        })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _observer_lines(study: SuspensionStudy) -> list[str]:
+    obs = observer_rows(study)
+    failed = study.metrics[(study.metrics["feedback"] != "state") & (study.metrics["error"] != "")]
+    if obs.empty and failed.empty:
+        return [
+            "- **The observer:** no filter runs in this study (`--feedback state` only).",
+            "",
+        ]
+    lines = []
+    for feedback, sel in obs.groupby("feedback", sort=False):
+        iso = sel[sel["road"].str.startswith("iso")]
+        part = iso if not iso.empty else sel
+        worst = part.loc[part["comfort ratio"].idxmax()]
+        within = bool((part["comfort ratio"] <= 1.2).all())
+        name = "SDRE filter" if feedback == "observer" else "fixed-gain filter"
+        lines.append(
+            f"- **The observer ({name}, `feedback = {feedback}`): comfort within 20 % of "
+            f"full state on every {'ISO ' if not iso.empty else ''}run: "
+            f"{'yes' if within else 'NO'}.** Wk(filter) / Wk(state) is "
+            f"{part['comfort ratio'].min():.3f}-{part['comfort ratio'].max():.3f} over "
+            f"{len(part)} runs (worst: {worst['controller']}, {worst['road']} "
+            f"{worst['speed']:g} m/s); dual-CARE fallbacks in "
+            f"{100 * float(sel['dual fallbacks'].max()):.2f} % of the samples at most."
+        )
+    if not failed.empty:
+        lines.append(f"- Filter runs that failed: {len(failed)} (listed at the end).")
+    lines += ["", "### Output feedback against full state", "",
+              obs.to_markdown(index=False, floatfmt=".4g"), ""]  # fmt: skip
+    return lines
 
 
 def _checks(study: SuspensionStudy) -> list[str]:
@@ -90,18 +146,12 @@ def _checks(study: SuspensionStudy) -> list[str]:
             "",
             rh.to_markdown(index=False, floatfmt=".3g"),
         ]
-    lines += [
-        "",
-        "- **The observer:** not in this study yet (the filter runs in the compiled loop, "
-        "`simulate_compiled(observer=...)`, but the study's observer runs are not built): "
-        "every run is full-state feedback, `feedback = state`.",
-        "",
-    ]
+    lines += ["", *_observer_lines(study)]
     return lines
 
 
 def _wheel_hop(study: SuspensionStudy) -> list[str]:
-    df = study.metrics[study.metrics["error"] == ""]
+    df = study.metrics[(study.metrics["error"] == "") & (study.metrics["feedback"] == "state")]
     hop = df.groupby(["actuator", "controller"], sort=False)[
         ["wheel_hop_damping", "wheel_hop_frequency"]
     ].first()
@@ -131,7 +181,10 @@ def write_report(study: SuspensionStudy, figures: Sequence[Path], path: Path) ->
         f"first-order lag tau = {case['tau']:.4g} s (a hydraulic spool valve, about "
         "1/30 s). Controllers: passive, the seed's CW and SDW, and SDW with the road-holding "
         "weight on the dynamic tyre load (and, with the limited actuator, the force-aware "
-        "R). Full-state feedback. Every parameter below can be changed "
+        "R). Full-state feedback (`feedback = state`), and, for the SDRE controllers, "
+        "output feedback through a Kalman-Bucy filter on a body and a wheel accelerometer "
+        "and a deflection sensor with noise and bias: the SDRE filter (`observer`) and the "
+        "fixed-gain one (`observer-fixed`). Every parameter below can be changed "
         "(`nlqr suspension --set NAME=VALUE`).",
         "",
         "Parameters: " + ", ".join(
@@ -160,7 +213,7 @@ def write_report(study: SuspensionStudy, figures: Sequence[Path], path: Path) ->
     if (df["error"] != "").any():
         lines += ["## Failed runs", ""]
         lines += [
-            f"- {r.actuator} {r.controller} {r.road} {r.speed:g}: {r.error}"
+            f"- {r.actuator} {r.controller} {r.feedback} {r.road} {r.speed:g}: {r.error}"
             for r in df[df["error"] != ""].itertuples()
         ]
     path.write_text("\n".join(lines) + "\n")

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ...exceptions import InputError
 from ...metrics import actuator_metrics, iso2631_weighted_rms, peak_abs, rms, travel_metrics
 from ...model import KernelCost
 from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
@@ -21,9 +22,11 @@ from ...riccati import solve_care
 from ...roads import Bump, ISO8608Road, Road
 from ...simulation import SimulationResult, simulate_compiled
 from ..runner import REQUIRED, FunctionRunner, Metric, Objective, Parameter, ParamValue
+from ._sensors import suspension_observer
 
 __all__ = [
     "CONTROLLERS",
+    "FEEDBACKS",
     "SUSPENSION",
     "build_case",
     "case_metrics",
@@ -35,6 +38,11 @@ __all__ = [
 CONTROLLERS = ("passive", "cw", "sdw", "sdw_rh")
 """Passive, the seed's CW and SDW, and SDW with the road-holding (and, with the limited
 actuator, the force-aware) weights."""
+
+FEEDBACKS = ("state", "observer", "observer-fixed")
+"""Full-state feedback; the SDRE Kalman-Bucy filter (the dual CARE at the estimate at
+every sample); the fixed-gain Kalman-Bucy filter of the model at the origin. Both
+filters use the sensors of :mod:`._sensors`."""
 
 
 def _default(name: str) -> float:
@@ -81,14 +89,27 @@ def build_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Road]:
 
 
 def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, SimulationResult]:
-    """Simulate one case with full-state feedback; returns the car, the cost, the result."""
+    """Simulate one case; returns the car, the cost, the result.
+
+    ``case["feedback"]`` (default ``"state"``) chooses full-state feedback or a filter
+    on the sensors of :func:`~._sensors.suspension_observer` (``"observer"``: SDRE
+    gain, ``"observer-fixed"``: the origin's gain), seeded by the road seed.
+    """
     car, cost, road = build_case(case)
     rate = float(case["control_rate"])
+    feedback = case.get("feedback", "state")
+    if feedback not in FEEDBACKS:
+        raise InputError(f"feedback: expected one of {', '.join(FEEDBACKS)}, found {feedback!r}")
+    observer = None
+    if feedback != "state":
+        gain = "sdre" if feedback == "observer" else "fixed"
+        observer = suspension_observer(car, case, gain=gain, seed=int(case["seed"]))
     res = simulate_compiled(
         car, cost, car.road_input(road), t_final=float(case["duration"]), control_rate=rate,
         substeps=int(case["substeps"]),
         controller="passive" if case["controller"] == "passive" else "sdre",
         on_fallback="ignore",  # counted in the row
+        observer=observer,
     )  # fmt: skip
     return car, cost, res
 
@@ -143,6 +164,22 @@ def case_metrics(
         "wheel_hop_damping": zeta,
         "wheel_hop_frequency": freq,
         "sdre_fallbacks": float(res.fallbacks),
+        **_estimation_metrics(res),
+    }
+
+
+def _estimation_metrics(res: SimulationResult) -> dict[str, float]:
+    """RMS estimation errors of the body velocity and of the deflection, and the share
+    of samples whose dual CARE kept the last gain (NaN with full-state feedback)."""
+    xhat = res.diagnostics.get("xhat")
+    if xhat is None:
+        return dict.fromkeys(("rms_velocity_error", "rms_deflection_error",
+                              "observer_fallbacks"), float("nan"))  # fmt: skip
+    e = res.x - xhat
+    return {
+        "rms_velocity_error": rms(e[:, 1]),
+        "rms_deflection_error": rms(e[:, 0] - e[:, 2]),
+        "observer_fallbacks": float(np.mean(res.diagnostics["observer_fallback"])),
     }
 
 
@@ -182,6 +219,9 @@ _M = (
     ("wheel_hop_damping", "", "damping ratio of the wheel hop at the origin"),
     ("wheel_hop_frequency", "Hz", "wheel-hop frequency at the origin"),
     ("sdre_fallbacks", "", "SDRE samples that fell back to the last gain"),
+    ("rms_velocity_error", "m/s", "RMS error of the body-velocity estimate (observer runs)"),
+    ("rms_deflection_error", "m", "RMS error of the deflection estimate (observer runs)"),
+    ("observer_fallbacks", "", "share of samples whose dual CARE kept the last gain"),
 )
 
 #: The realistic suspension: one closed-loop run of a controller, an actuator and a road.
@@ -223,6 +263,42 @@ SUSPENSION = FunctionRunner(
         _f("r_peak", 10.0, "force-aware multiplier of R near f_max (limited only)", ge=0),
         _f("theta_f", _default("theta_f"), "|fa| / f_max where R starts to grow", ge=0),
         _f("delta_f", _default("delta_f"), "|fa| / f_max width in which it reaches 1", gt=0),
+        _choice("feedback", "state", FEEDBACKS, "full state, SDRE filter or fixed-gain filter"),
+        _f(
+            "acc_body_density", 110.0, "body accelerometer noise (ADXL103/203)", "ug/sqrt(Hz)", ge=0
+        ),
+        _f(
+            "acc_wheel_density",
+            1100.0,
+            "wheel accelerometer noise (+/-18 g part, assumed)",
+            "ug/sqrt(Hz)",
+            ge=0,
+        ),
+        _f(
+            "defl_density",
+            6.3e-7,
+            "deflection sensor noise (12 bits over +/-0.1 m)",
+            "m/sqrt(Hz)",
+            ge=0,
+        ),
+        _f("acc_body_bias", 0.04, "body accelerometer bias (4 mg drift)", "m/s^2"),
+        _f("acc_wheel_bias", 0.2, "wheel accelerometer bias (20 mg, assumed)", "m/s^2"),
+        _f("defl_bias", 5e-4, "deflection sensor bias (ride-height calibration)", "m"),
+        _choice(
+            "sensors",
+            "realistic",
+            ("realistic", "noise-free"),
+            "the sensors' noise and bias, or none",
+        ),
+        _f("w_body", 4e-4, "filter: body-velocity noise (5 % strut-force error)", "m^2/s^3", ge=0),
+        _f("w_wheel", 5e-3, "filter: wheel-velocity noise (strut and tyre force)", "m^2/s^3", ge=0),
+        _f("w_force", 170.0, "filter: actuator-force noise (50 N tracking)", "N^2/s", ge=0),
+        _choice(
+            "filter_road_class",
+            "run",
+            ("run", *"ABCDEFGH"),
+            "road class of the filter's W (run: the run's class; C on a bump)",
+        ),
     ),
     settings=(
         Parameter(

@@ -11,12 +11,12 @@ import pandas as pd
 
 from ...exceptions import InputError, NLQRError
 from ...simulation import SimulationResult
-from ._runner import CONTROLLERS, SUSPENSION, case_defaults, case_metrics, simulate_case
+from ._runner import CONTROLLERS, FEEDBACKS, SUSPENSION, case_defaults, case_metrics, simulate_case
 
 __all__ = ["SuspensionConfig", "SuspensionStudy", "run_suspension_study", "study_cases"]
 
 Actuator = Literal["ideal", "limited"]
-Feedback = Literal["state"]
+Feedback = Literal["state", "observer", "observer-fixed"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -33,8 +33,14 @@ class SuspensionConfig:
     actuators : tuple of {"ideal", "limited"}
         The ideal force source, and the 3.5 kN limit with the 1/30 s lag. Both cars
         have the unilateral tyre.
-    feedbacks : tuple of {"state"}
-        Full-state feedback (the study's observer runs are not built yet).
+    feedbacks : tuple of {"state", "observer", "observer-fixed"}
+        Full-state feedback, the SDRE Kalman-Bucy filter and the fixed-gain one (the
+        sensors and the filter's design: :mod:`nlqr.experiments.suspension._sensors`).
+        The filters run for the SDRE controllers (not the passive car) with the
+        actuators of ``observer_actuators``.
+    observer_actuators : tuple of {"ideal", "limited"}
+        The actuators whose SDRE controllers also run with the filters (default the
+        limited one, the realistic car).
     bump_a : tuple of float
         Half-heights of the seed's bumps, m (default its 2 cm and 11 cm bumps).
     road_classes : tuple of str
@@ -57,7 +63,8 @@ class SuspensionConfig:
 
     controllers: tuple[str, ...] = CONTROLLERS
     actuators: tuple[Actuator, ...] = ("ideal", "limited")
-    feedbacks: tuple[Feedback, ...] = ("state",)
+    feedbacks: tuple[Feedback, ...] = ("state", "observer", "observer-fixed")
+    observer_actuators: tuple[Actuator, ...] = ("limited",)
     bump_a: tuple[float, ...] = (0.01, 0.055)
     road_classes: tuple[str, ...] = ("B", "C", "D")
     speeds: tuple[float, ...] = (10.0, 20.0, 30.0)
@@ -73,12 +80,13 @@ class SuspensionConfig:
     def __post_init__(self) -> None:
         for name, allowed in (
             ("controllers", CONTROLLERS), ("actuators", ("ideal", "limited")),
-            ("feedbacks", ("state",)), ("road_classes", tuple("ABCDEFGH")),
+            ("feedbacks", FEEDBACKS), ("road_classes", tuple("ABCDEFGH")),
+            ("observer_actuators", ("ideal", "limited")),
         ):  # fmt: skip
             values = tuple(getattr(self, name))
             object.__setattr__(self, name, values)
             bad = [v for v in values if v not in allowed]
-            if bad or not values and name != "road_classes":
+            if bad or not values and name not in ("road_classes", "observer_actuators"):
                 raise InputError(
                     f"{name}: expected values among {', '.join(allowed)}, found {list(values)}"
                 )
@@ -128,7 +136,12 @@ def study_cases(config: SuspensionConfig) -> list[dict[str, Any]]:
     cases = []
     for actuator in config.actuators:
         for feedback in config.feedbacks:
+            observed = feedback != "state"
+            if observed and actuator not in config.observer_actuators:
+                continue
             for controller in config.controllers:
+                if observed and controller == "passive":
+                    continue
                 for road in roads:
                     case = config.base_case()
                     case.update(road, actuator=actuator, controller=controller, feedback=feedback)
@@ -153,8 +166,8 @@ class SuspensionStudy:
         ``error`` (empty when the run completed) and every metric of :data:`SUSPENSION`.
     results : dict of (road label, speed, actuator, controller) to SimulationResult
         (speed 0.0 for a bump)
-        The time histories kept for the figures: every bump run, and the ISO runs on
-        ``figure_class`` at ``figure_speed``.
+        The time histories kept for the figures: every full-state bump run, and the
+        full-state ISO runs on ``figure_class`` at ``figure_speed``.
     """
 
     config: SuspensionConfig
@@ -188,9 +201,11 @@ def run_suspension_study(
         try:
             car, cost, res = simulate_case(case)
             row.update(case_metrics(car, cost, res, active=case["controller"] != "passive"))
-            keep = case["road"] == "bump" or (
-                case["road_class"] == config.figure_class and case["speed"] == config.figure_speed
-            )
+            keep = case["feedback"] == "state" and (
+                case["road"] == "bump"
+                or (case["road_class"] == config.figure_class
+                    and case["speed"] == config.figure_speed)
+            )  # fmt: skip
             if keep:
                 speed = 0.0 if case["road"] == "bump" else float(case["speed"])
                 kept[(label, speed, case["actuator"], case["controller"])] = res
