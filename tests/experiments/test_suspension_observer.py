@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from nlqr import QuarterCar, cw_cost, simulate_compiled
+from nlqr import InputError, Observer, QuarterCar, cw_cost, simulate_compiled
 from nlqr.experiments.suspension import (
     relative_coordinates,
     road_intensity,
@@ -120,3 +120,20 @@ def test_sensor_rows_read_the_physical_quantities() -> None:
     assert y[0] == pytest.approx(out["body_acceleration"][0], rel=1e-12)
     assert y[1] == pytest.approx(xdot[3], rel=1e-12)
     assert y[2] == pytest.approx(out["rattlespace"][0], rel=1e-12)
+
+
+def test_a_filter_too_fast_for_the_step_is_refused() -> None:
+    """The first trial's design (docs/suspension.md): V = 1e-10 m^2 s on the deflection
+    against W = 1e-8 on the positions puts an error mode at about -7.2e4 rad/s, beyond
+    RK4's stability limit 2.785 / h at h = 0.1 ms; scipy's gain says the same."""
+    car = QuarterCar(f_max=3500.0, actuator_tau=1 / 30, unilateral_tyre=True)
+    ma, mx = sensor_rows(car)
+    w = np.diag([1e-8, 1e-2, 1e-8, 1e-1, 2e-3, 1e2])
+    v = np.diag(np.array([2e-3, 2e-3, 1e-5]) ** 2)
+    obs = Observer(ma=ma, mx=mx, w=w, v=v, coordinates=relative_coordinates(car))
+    a = car.A(np.zeros(6))
+    c = ma @ a + mx
+    L = sl.solve_continuous_are(a.T, c.T, w, v) @ c.T @ np.linalg.inv(v)
+    assert np.max(np.abs(np.linalg.eigvals(a - L @ c))) * 1e-4 > 2.785
+    with pytest.raises(InputError, match="beyond the RK4 step's stability limit"):
+        obs.records(car.kernel_plant(), 10, 1000.0, 10)

@@ -14,6 +14,11 @@ from . import _loop
 
 __all__ = ["Observer"]
 
+RK4_LIMIT = 2.5
+"""Largest h |lambda| accepted for the filter's fastest error mode (RK4's stability
+region ends at 2.785 on the negative real axis; the margin covers the SDRE gain's
+change away from the origin)."""
+
 
 def _matrix(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
     try:
@@ -154,8 +159,11 @@ class Observer:
         Raises
         ------
         nlqr.InputError
-            Sensor rows that do not fit the plant; with ``gain="fixed"``, a dual CARE at
-            the origin without a stabilizing solution (the reason is in the message).
+            Sensor rows that do not fit the plant; a filter whose fastest error mode at
+            the origin is beyond the RK4 step's stability limit.
+        nlqr.RiccatiError
+            With ``gain="fixed"``, a dual CARE at the origin without a stabilizing
+            solution (the reason is in the message).
         """
         n, m = plant.n_states, plant.n_inputs
         if self.ma.shape[1] != n:
@@ -173,6 +181,7 @@ class Observer:
                 gain = self.fixed_gain(plant)
             except NLQRError:
                 gain = np.zeros((n, self.p))
+        self._check_step(plant, gain, 1.0 / (rate * substeps))
         mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
         t = self.coordinates
         tinv = np.linalg.inv(t)
@@ -182,6 +191,20 @@ class Observer:
             np.ascontiguousarray(noise), self.xhat0.copy(), gain, t, tinv, lo, hi,
         )  # fmt: skip
         return obs, _loop.make_observer_buffers(n, m, self.p, substeps)
+
+    def _check_step(self, plant: KernelPlant, gain: np.ndarray, h: float) -> None:
+        """The filter is integrated by the loop's RK4 steps of h s, whose stability region
+        on the negative real axis ends at h |lambda| = 2.785: a filter faster than that
+        (the origin's A - LC) would diverge within a few steps, so it is refused."""
+        a, _ = plant.matrices(np.zeros(plant.n_states))
+        fastest = float(np.max(np.abs(np.linalg.eigvals(a - gain @ (self.ma @ a + self.mx)))))
+        if fastest * h > RK4_LIMIT:
+            raise InputError(
+                f"w, v: the filter's fastest error mode at the origin, |lambda| = "
+                f"{fastest:.3g} rad/s, is beyond the RK4 step's stability limit "
+                f"{RK4_LIMIT / h:.3g} rad/s (h = {h:.3g} s); raise V (or lower W), or take "
+                "more substeps"
+            )
 
     def fixed_gain(self, plant: KernelPlant) -> np.ndarray:
         """L (n, p) of the steady-state Kalman-Bucy filter of the model at the origin.
