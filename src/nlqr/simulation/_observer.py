@@ -192,12 +192,21 @@ class Observer:
         )  # fmt: skip
         return obs, _loop.make_observer_buffers(n, m, self.p, substeps)
 
-    def _check_step(self, plant: KernelPlant, gain: np.ndarray, h: float) -> None:
-        """The filter is integrated by the loop's RK4 steps of h s, whose stability region
-        on the negative real axis ends at h |lambda| = 2.785: a filter faster than that
-        (the origin's A - LC) would diverge within a few steps, so it is refused."""
+    def fastest_mode(self, plant: KernelPlant, gain: np.ndarray | None = None) -> float:
+        """Largest modulus of the eigenvalues of A - L C at the origin, rad/s.
+
+        The loop integrates the filter with the plant's RK4 steps of h s, stable for
+        h |lambda| up to 2.785 on the negative real axis; :meth:`records` refuses a
+        filter with h |lambda| > :data:`RK4_LIMIT`. ``gain`` defaults to
+        :meth:`fixed_gain`.
+        """
         a, _ = plant.matrices(np.zeros(plant.n_states))
-        fastest = float(np.max(np.abs(np.linalg.eigvals(a - gain @ (self.ma @ a + self.mx)))))
+        gain = self.fixed_gain(plant) if gain is None else gain
+        return float(np.max(np.abs(np.linalg.eigvals(a - gain @ (self.ma @ a + self.mx)))))
+
+    def _check_step(self, plant: KernelPlant, gain: np.ndarray, h: float) -> None:
+        """Refuse a filter too fast for the loop's RK4 step (:meth:`fastest_mode`)."""
+        fastest = self.fastest_mode(plant, gain)
         if fastest * h > RK4_LIMIT:
             raise InputError(
                 f"w, v: the filter's fastest error mode at the origin, |lambda| = "

@@ -9,6 +9,7 @@ as the study does.
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -21,6 +22,7 @@ from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
 from ...riccati import solve_care
 from ...roads import Bump, ISO8608Road, Road
 from ...simulation import SimulationResult, simulate_compiled
+from ...simulation._observer import RK4_LIMIT
 from ..runner import REQUIRED, FunctionRunner, Metric, Objective, Parameter, ParamValue
 from ._sensors import suspension_observer
 
@@ -93,7 +95,9 @@ def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Simu
 
     ``case["feedback"]`` (default ``"state"``) chooses full-state feedback or a filter
     on the sensors of :func:`~._sensors.suspension_observer` (``"observer"``: SDRE
-    gain, ``"observer-fixed"``: the origin's gain), seeded by the road seed.
+    gain, ``"observer-fixed"``: the origin's gain), seeded by the road seed. A filter
+    run takes more RK4 substeps than ``case["substeps"]`` where the filter's fastest
+    error mode needs them (h |lambda| <= 2.5; on class D at 20 m/s, 11 instead of 10).
     """
     car, cost, road = build_case(case)
     rate = float(case["control_rate"])
@@ -101,12 +105,17 @@ def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Simu
     if feedback not in FEEDBACKS:
         raise InputError(f"feedback: expected one of {', '.join(FEEDBACKS)}, found {feedback!r}")
     observer = None
+    substeps = int(case["substeps"])
     if feedback != "state":
         gain = "sdre" if feedback == "observer" else "fixed"
         observer = suspension_observer(car, case, gain=gain, seed=int(case["seed"]))
+        # the filter's road estimate is fast on rough roads (about 2.7e4 rad/s on class D
+        # at 20 m/s): take the RK4 steps its stability needs, no fewer than the case's
+        fastest = observer.fastest_mode(car.kernel_plant())
+        substeps = max(substeps, math.ceil(fastest / (RK4_LIMIT * rate)))
     res = simulate_compiled(
         car, cost, car.road_input(road), t_final=float(case["duration"]), control_rate=rate,
-        substeps=int(case["substeps"]),
+        substeps=substeps,
         controller="passive" if case["controller"] == "passive" else "sdre",
         on_fallback="ignore",  # counted in the row
         observer=observer,
