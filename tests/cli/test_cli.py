@@ -106,14 +106,20 @@ def test_bench_json_keys(tmp_path, capsys):
         "preview_step_us_p50",
         "nmpc_step_ms_p50",
         "nmpc_over_sdre_preview_step",
+        "observer_control_step_us_p50",
+        "observer_step_us_p50",
+        "observer_step_ratio",
     ):
         assert key in data
+    total = data["observer_total_step_us_p50"]  # issue 13: control + observer, same run
+    assert data["observer_step_ratio"] == total / data["observer_control_step_us_p50"]
+    assert data["observer_step_us_p50"] > 0 and data["observer_dual_fallbacks"] == 0
     assert data["samples"] == data["nmpc_samples"] == 50
     assert data["nmpc_failures"] == 0 and data["nmpc_step_ms_p50"] > 0
     assert data["sampled_fallbacks"] == data["preview_fallbacks"] == 0
     assert 0 < data["sdre_step_us_p50"] <= data["sdre_step_us_p99"] <= data["sdre_step_us_max"]
     captured = capsys.readouterr()
-    assert "p50" in captured.out
+    assert "p50" in captured.out and "the control step (same run" in captured.out
     assert "bench:" in captured.err and "stage" in captured.err  # issue 11: 2 min of silence
 
 

@@ -229,6 +229,7 @@ class ObserverBuffers(NamedTuple):
     sx: np.ndarray  # (4 substeps, n) the plant's state at each RK4 stage of a sample
     sd: np.ndarray  # (4 substeps, n) and its derivative there
     tb: np.ndarray  # (2,) int64, the clock's struct timespec
+    solved: np.ndarray  # (1,) bool: the last sample's dual CARE was solved (po holds it)
 
 
 def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> ObserverBuffers:
@@ -239,6 +240,7 @@ def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> Observer
         z(n), z((n, n)), z((n, p)), z((n, p)), z((p, n)), z((n, n)), z((n, n)), z((n, n)),
         z((n, m)), z(n), z(n), z(n), z(n), z(n), z(n), z(p), _sign.make_workspace(n, p),
         z(m), z((n, n)), z((4 * substeps, n)), z((4 * substeps, n)), z(2, dtype=np.int64),
+        z(1, dtype=np.bool_),
     )  # fmt: skip
 
 
@@ -486,8 +488,11 @@ def _rk4_step(kern, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  
 @nb.njit(nogil=True, error_model="numpy", inline="always")
 def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``), solved in the
-    coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Returns whether the
-    sample had a stabilizing solution; without one the last gain is kept."""
+    coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Warm-started like the
+    control CARE (``settings.warm``): Newton-Kleinman steps from the last sample's
+    solution, accepted only with the residual and Hurwitz checks, else the sign method.
+    Returns whether the sample had a stabilizing solution; without one the last gain is
+    kept."""
     n = a.shape[0]
     p = obs.ma.shape[0]
     tmp = ob.tmp
@@ -516,8 +521,9 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
             ob.ct[j, r] = acc
     status, _, _, _, _ = sdre_solve(
         ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
-        settings.res_tol, False, ob.ws, ob.acl, ob.po, ob.kt,
+        settings.res_tol, settings.warm and ob.solved[0], ob.ws, ob.acl, ob.po, ob.kt,
     )  # fmt: skip
+    ob.solved[0] = status == _sign.OK
     if status != _sign.OK:
         return False
     for i in range(n):
