@@ -50,7 +50,11 @@ ROAD_LEAK = 0.1
 
 @functools.cache
 def quarter_car_definition(
-    *, lag: bool = False, limited: bool = False, unilateral: bool = False
+    *,
+    lag: bool = False,
+    limited: bool = False,
+    unilateral: bool = False,
+    tyre_damping: bool = False,
 ) -> SymbolicPlant:
     """The quarter car as a :class:`~nlqr.SymbolicPlant` (parameters: the seed's [7]).
 
@@ -60,7 +64,9 @@ def quarter_car_definition(
     ``lag``, fa (the actuator force, N); input f, the commanded force (N); disturbances
     d and d' (road height, m, and its rate, m/s). The saturation (``limited``) and the
     unilateral tyre are in the true dynamics only (``true_f``); the design model the
-    SDRE factors is smooth.
+    SDRE factors is smooth. ``tyre_damping`` adds a tyre damper c_t (N s/m) in parallel
+    with k2, on the tyre's deflection rate y2' - d' (in the design model y2' - zr'); with
+    the unilateral tyre the spring and the damper together cannot pull.
     """
     y1, v1, y2, v2 = sp.symbols("y1 v1 y2 v2", real=True)
     f, d = sp.symbols("f d", real=True)
@@ -69,7 +75,7 @@ def quarter_car_definition(
     xi = v1 - v2
     strut = k1 * (y1 - y2) + c1 * xi + c2 * xi**3  # force on the body, downward
     params = {m1: 290.0, m2: 59.0, k1: 16812.0, k2: 190000.0, c1: 1000.0, c2: 1000.0}
-    if not (lag or limited or unilateral):
+    if not (lag or limited or unilateral or tyre_damping):
         accel = (-strut + f) / m1
         dynamics = [v1, accel, v2, (strut - k2 * (y2 - d) - f) / m2]  # seed eq. (10): m2
         return SymbolicPlant(
@@ -103,7 +109,13 @@ def quarter_car_definition(
         params[f_max] = 3500.0
     static = (m1 + m2) * g
     tyre = k2 * (y2 - zr)  # design: a linear tyre on the road state
-    true_tyre = sp.Min(k2 * (y2 - d), static) if unilateral else k2 * (y2 - d)
+    true_spring = k2 * (y2 - d)
+    if tyre_damping:
+        c_t = sp.Symbol("c_t", nonnegative=True)
+        params[c_t] = 0.0
+        tyre += c_t * (v2 - (-ROAD_LEAK * zr + dv))  # the design road's rate
+        true_spring += c_t * (v2 - dv)
+    true_tyre = sp.Min(true_spring, static) if unilateral else true_spring
     design = [v1, (-strut + force) / m1, v2, (strut - tyre - force) / m2, -ROAD_LEAK * zr + dv]
     true = [v1, (-strut + true_force) / m1, v2, (strut - true_tyre - true_force) / m2, dv]
     true[4] += ROAD_LEAK * (d - zr)  # keeps zr = d in the true plant (zr(0) = d(0))
@@ -111,8 +123,12 @@ def quarter_car_definition(
         design.append((f - fa) / tau)
         true.append((sat - fa) / tau)
     name = "quarter_car_real" + "".join(
-        tag for tag, on in (("_lag", lag), ("_sat", limited), ("_uni", unilateral)) if on
-    )
+        tag
+        for tag, on in (
+            ("_lag", lag), ("_sat", limited), ("_uni", unilateral), ("_ct", tyre_damping)
+        )
+        if on
+    )  # fmt: skip
     return SymbolicPlant(
         states=states,
         inputs=[f],
@@ -140,6 +156,7 @@ def quarter_car_cost_definition(
     lag: bool = False,
     limited: bool = False,
     unilateral: bool = False,
+    tyre_damping: bool = False,
     road_holding: bool = False,
     force_aware: bool = False,
 ) -> SymbolicCost:
@@ -163,7 +180,9 @@ def quarter_car_cost_definition(
       r (1 + r_peak psi(fa / f_max, theta_f, delta_f)), which grows as the actuator force
       nears its limit.
     """
-    plant = quarter_car_definition(lag=lag, limited=limited, unilateral=unilateral)
+    plant = quarter_car_definition(
+        lag=lag, limited=limited, unilateral=unilateral, tyre_damping=tyre_damping
+    )
     y1, _, y2 = plant.states[:3]
     (f,) = plant.inputs
     q_a, q_r, q_r_peak, theta, delta, r = sp.symbols("q_a q_r q_r_peak theta delta r")
@@ -177,7 +196,7 @@ def quarter_car_cost_definition(
         "force": r,
     }
     params = {q_a: 1e4, q_r: 1e3, q_r_peak: 0.0, theta: 0.02, delta: 0.001, r: 1e-4}
-    realistic = lag or limited or unilateral
+    realistic = lag or limited or unilateral or tyre_damping
     if (road_holding or force_aware) and not realistic:
         raise InputError(
             "road_holding, force_aware: need the realistic car (an actuator limit, a lag "
@@ -250,6 +269,12 @@ class QuarterCar(SDCPlant):
         minus the static load (m1 + m2) g, so the contact force is max(F_s - k2 (y2 - d), 0)
         and the wheel flies when it would be negative (default False: the seed's linear
         tyre, which keeps pulling the wheel down while it is off the road).
+    c_t : float
+        Tyre damping, N s/m, in parallel with k2 on the tyre's deflection rate y2' - d'
+        (default 0: none, the seed's tyre; with c_t > 0 the car is the realistic one,
+        whose road state gives the design model the road's rate). With the unilateral
+        tyre the contact force max(F_s - k2 (y2 - d) - c_t (y2' - d'), 0) stays >= 0. A
+        radial car tyre has little damping: a few hundred N s/m is typical.
 
     Notes
     -----
@@ -264,7 +289,8 @@ class QuarterCar(SDCPlant):
     The mean-value SDC factorization gives the cubic force as (c2 xi^2) xi, so the
     damping entries of A(x) carry c1 + c2 xi^2; B is constant.
 
-    **The realistic car.** With any of ``f_max``, ``actuator_tau`` or ``unilateral_tyre``
+    **The realistic car.** With any of ``f_max``, ``actuator_tau``, ``unilateral_tyre`` or
+    ``c_t``
     the state is ``(y1, y1', y2, y2', zr[, fa])`` and the disturbance ``w = (d, d')``
     (road height, m, and rate, m/s; :meth:`road_input` makes it from a road). The road
     state zr integrates d' (zr = d in the true plant), so the design model can penalise
@@ -292,6 +318,7 @@ class QuarterCar(SDCPlant):
     f_max: float | None = None
     actuator_tau: float = 0.0
     unilateral_tyre: bool = False
+    c_t: float = 0.0
     n_states: int = field(default=4, init=False, repr=False)
     n_inputs: int = field(default=1, init=False, repr=False)
     n_disturbances: int = field(default=1, init=False, repr=False)
@@ -314,6 +341,10 @@ class QuarterCar(SDCPlant):
         tau = self.actuator_tau
         if not (isinstance(tau, int | float) and math.isfinite(tau) and tau >= 0):
             raise InputError(f"actuator_tau: expected a finite time >= 0 s, found {tau!r}")
+        ct = self.c_t
+        if isinstance(ct, bool) or not (isinstance(ct, int | float) and math.isfinite(ct)
+                                        and ct >= 0):  # fmt: skip
+            raise InputError(f"c_t: expected a finite damping >= 0 N s/m, found {ct!r}")
         if not isinstance(self.unilateral_tyre, bool):
             raise InputError(f"unilateral_tyre: expected a bool, found {self.unilateral_tyre!r}")
         if self.realistic:
@@ -327,6 +358,7 @@ class QuarterCar(SDCPlant):
             "lag": self.actuator_tau > 0,
             "limited": self.f_max is not None,
             "unilateral": self.unilateral_tyre,
+            "tyre_damping": self.c_t > 0,
         }
 
     @property
@@ -382,6 +414,8 @@ def _model(car: QuarterCar) -> KernelPlant:
         values["tau"] = car.actuator_tau
     if car.f_max is not None:
         values["f_max"] = float(car.f_max)
+    if variant["tyre_damping"]:
+        values["c_t"] = float(car.c_t)
     return quarter_car_definition(**variant).with_params(**values)
 
 
