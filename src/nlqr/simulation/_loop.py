@@ -40,6 +40,7 @@ import numba as nb
 import numpy as np
 
 from ..controllers._kernel import (
+    WARM_NEWTON_STEPS,
     extrapolate_guess,
     make_preview_workspace,
     preview_feedforward,
@@ -56,7 +57,7 @@ from ..model._abi import (
     call_weights,
 )
 from ..model._kernels import KernelCost, KernelPlant
-from ..riccati import _dare, _sign
+from ..riccati import _dare, _dense, _sign
 from ._clock import monotonic
 
 __all__ = [
@@ -230,6 +231,7 @@ class ObserverBuffers(NamedTuple):
     sd: np.ndarray  # (4 substeps, n) and its derivative there
     tb: np.ndarray  # (2,) int64, the clock's struct timespec
     solved: np.ndarray  # (1,) bool: the last sample's dual CARE was solved (po holds it)
+    sq: np.ndarray  # (n, n) scratch of the certificate
 
 
 def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> ObserverBuffers:
@@ -240,7 +242,7 @@ def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> Observer
         z(n), z((n, n)), z((n, p)), z((n, p)), z((p, n)), z((n, n)), z((n, n)), z((n, n)),
         z((n, m)), z(n), z(n), z(n), z(n), z(n), z(n), z(p), _sign.make_workspace(n, p),
         z(m), z((n, n)), z((4 * substeps, n)), z((4 * substeps, n)), z(2, dtype=np.int64),
-        z(1, dtype=np.bool_),
+        z(1, dtype=np.bool_), z((n, n)),
     )  # fmt: skip
 
 
@@ -488,9 +490,11 @@ def _rk4_step(kern, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  
 @nb.njit(nogil=True, error_model="numpy", inline="always")
 def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``), solved in the
-    coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Warm-started like the
-    control CARE (``settings.warm``): Newton-Kleinman steps from the last sample's
-    solution, accepted only with the residual and Hurwitz checks, else the sign method.
+    coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Warm-started
+    (``settings.warm``): up to WARM_NEWTON_STEPS Newton-Kleinman steps from the last
+    sample's solution, accepted with the residual check and a Lyapunov certificate of
+    the closed loop (:func:`_lyapunov_certificate`); otherwise, and cold, the control
+    CARE's solve (sign method, residual check, Hurwitz certificate by a sign iteration).
     Returns whether the sample had a stabilizing solution; without one the last gain is
     kept."""
     n = a.shape[0]
@@ -519,10 +523,19 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
             for k in range(n):
                 acc += tmp[0, k] * obs.t[k, j]
             ob.ct[j, r] = acc
-    status, _, _, _, _ = sdre_solve(
-        ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
-        settings.res_tol, settings.warm and ob.solved[0], ob.ws, ob.acl, ob.po, ob.kt,
-    )  # fmt: skip
+    status = _sign.NOT_CONVERGED
+    if settings.warm and ob.solved[0]:
+        status, _, _ = _sign.care_newton_into(
+            ob.at, ob.ct, obs.w, obs.v, ob.zn, True, settings.tol, settings.max_iter,
+            settings.res_tol, WARM_NEWTON_STEPS, ob.ws, ob.po, ob.kt,
+        )  # fmt: skip
+        if status == _sign.OK and not _lyapunov_certificate(ob):
+            status = _sign.NOT_CONVERGED
+    if status != _sign.OK:
+        status, _, _, _, _ = sdre_solve(
+            ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
+            settings.res_tol, False, ob.ws, ob.acl, ob.po, ob.kt,
+        )  # fmt: skip
     ob.solved[0] = status == _sign.OK
     if status != _sign.OK:
         return False
@@ -533,6 +546,35 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
                 acc += obs.t[i, k] * ob.kt[r, k]
             obs.gain[i, r] = acc
     return True
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _lyapunov_certificate(ob):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Whether the dual solution P (``ob.po``) proves its closed loop Hurwitz: with
+    F = A_z' - C_z' L_z' (``ob.at - ob.ct ob.kt``), P > 0 and F'P + PF < 0 (both by
+    Cholesky) give a Lyapunov function x'Px of x' = Fx, and F has the eigenvalues of
+    A_z - L_z C_z. Two Cholesky factorizations of size n instead of the sign iteration of
+    the general certificate, which on the quarter car's filter (modes from -0.1 to
+    -1.3e4 rad/s) needed many iterations. Sufficient, not necessary: False sends the
+    sample to the full solve."""
+    n = ob.po.shape[0]
+    p = ob.kt.shape[0]
+    f, m, pp = ob.acl, ob.tmp, ob.po
+    for i in range(n):
+        for j in range(n):
+            acc = ob.at[i, j]
+            for r in range(p):
+                acc -= ob.ct[i, r] * ob.kt[r, j]
+            f[i, j] = acc
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += f[k, i] * pp[k, j] + pp[i, k] * f[k, j]
+            m[i, j] = -acc
+    if not _dense.cholesky_inverse(pp, ob.oa, ob.sq):
+        return False
+    return _dense.cholesky_inverse(m, ob.oa, ob.sq)
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
