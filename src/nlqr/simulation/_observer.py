@@ -15,7 +15,7 @@ from . import _loop
 __all__ = ["Observer"]
 
 RK4_LIMIT = 2.5
-"""Largest h |lambda| accepted for the filter's fastest error mode (RK4's stability
+"""Largest ``h |lambda|`` accepted for the filter's fastest error mode (RK4's stability
 region ends at 2.785 on the negative real axis; the margin covers the SDRE gain's
 change away from the origin)."""
 
@@ -196,8 +196,8 @@ class Observer:
         """Largest modulus of the eigenvalues of A - L C at the origin, rad/s.
 
         The loop integrates the filter with the plant's RK4 steps of h s, stable for
-        h |lambda| up to 2.785 on the negative real axis; :meth:`records` refuses a
-        filter with h |lambda| > :data:`RK4_LIMIT`. ``gain`` defaults to
+        ``h |lambda|`` up to 2.785 on the negative real axis; :meth:`records` refuses a
+        filter with ``h |lambda|`` > :data:`RK4_LIMIT`. ``gain`` defaults to
         :meth:`fixed_gain`.
         """
         a, _ = plant.matrices(np.zeros(plant.n_states))

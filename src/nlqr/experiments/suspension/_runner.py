@@ -97,7 +97,7 @@ def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Simu
     on the sensors of :func:`~._sensors.suspension_observer` (``"observer"``: SDRE
     gain, ``"observer-fixed"``: the origin's gain), seeded by the road seed. A filter
     run takes more RK4 substeps than ``case["substeps"]`` where the filter's fastest
-    error mode needs them (h |lambda| <= 2.5; on class D at 20 m/s, 11 instead of 10).
+    error mode needs them (``h |lambda| <= 2.5``; on class D at 20 m/s, 11 instead of 10).
     """
     car, cost, road = build_case(case)
     rate = float(case["control_rate"])
