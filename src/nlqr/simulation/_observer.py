@@ -183,11 +183,9 @@ class Observer:
                 gain = np.zeros((n, self.p))
         self._check_step(plant, gain, 1.0 / (rate * substeps))
         mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
-        t = self.coordinates
-        tinv = np.linalg.inv(t)
-        w_z = tinv @ self.w @ tinv.T
+        t, tinv, w_z = self._dual_coordinates()
         obs = _loop.LoopObserver(
-            mode, self.ma, self.mx, 0.5 * (w_z + w_z.T), self.v,
+            mode, self.ma, self.mx, w_z, self.v,
             np.ascontiguousarray(noise), self.xhat0.copy(), gain, t, tinv, lo, hi,
         )  # fmt: skip
         return obs, _loop.make_observer_buffers(n, m, self.p, substeps)
@@ -222,8 +220,13 @@ class Observer:
         symplectic balancing) in the coordinates of ``coordinates``.
         """
         a, _ = plant.matrices(np.zeros(plant.n_states))
+        t, tinv, w_z = self._dual_coordinates()
+        c = (self.ma @ a + self.mx) @ t
+        return t @ solve_care((tinv @ a @ t).T, c.T, w_z, self.v).K.T
+
+    def _dual_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """T, T^-1 and W_z = T^-1 W T^-T (symmetrized): the dual CARE's coordinates."""
         t = self.coordinates
         tinv = np.linalg.inv(t)
-        c = (self.ma @ a + self.mx) @ t
         w_z = tinv @ self.w @ tinv.T
-        return t @ solve_care((tinv @ a @ t).T, c.T, 0.5 * (w_z + w_z.T), self.v).K.T
+        return t, tinv, 0.5 * (w_z + w_z.T)
