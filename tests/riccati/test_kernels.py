@@ -151,3 +151,66 @@ def test_lyapunov_kron_reports_a_singular_operator() -> None:
         a, np.eye(2), x, np.empty((3, 3)), np.empty(3), np.empty(3, dtype=np.int64)
     )
     assert not ok
+
+
+def _chord(a, b, q, r, nmat, p, factors, max_steps=8):  # type: ignore[no-untyped-def]
+    ws = _sign.make_workspace(a.shape[0], b.shape[1])
+    k = np.empty((b.shape[1], a.shape[0]))
+    return _sign.care_chord_into(a, b, q, r, nmat, True, 1e-12, 1e-8, max_steps, ws, factors, p, k)
+
+
+def _sdre_drift(seed: int, delta: float):  # type: ignore[no-untyped-def]
+    """A problem and its neighbour with A moved by a relative delta, with both solutions
+    by scipy: two samples of an SDRE."""
+    A, B, Q, R, N = random_problem(seed, 5, 2, True)
+    e = np.random.default_rng(seed + 1).standard_normal(A.shape)
+    A2 = A + delta * np.linalg.norm(A) * e / np.linalg.norm(e)
+    p1 = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
+    p2 = scipy.linalg.solve_continuous_are(A2, B, Q, R, s=N)
+    return (A, B, Q, R, N, p1), (A2, B, Q, R, N, p2)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_chord_reuses_the_factors_of_a_nearby_solve(seed: int) -> None:
+    """Two samples of an SDRE (A moved by 1e-4): the first solve factors the Lyapunov
+    operator; the second, warm-started from the first answer, reaches scipy's answer to
+    the same accuracy without factoring again (the stored factors are untouched), its
+    steps contracting linearly at a rate near the operator's relative change."""
+    (A, B, Q, R, N, p1), (A2, _, _, _, _, p2) = _sdre_drift(seed, 1e-4)
+    factors = _sign.make_chord_factors(A.shape[0])
+    guess = p1 + 1e-3 * np.linalg.norm(p1) * np.eye(A.shape[0])
+    status, _, _ = _chord(A, B, Q, R, N, guess, factors)
+    assert status == _sign.OK and factors.fresh[0]
+    assert np.linalg.norm(guess - p1) <= 1e-9 * np.linalg.norm(p1)
+    kept = factors.lu.copy()
+    p = p1.copy()
+    status, steps, residual = _chord(A2, B, Q, R, N, p, factors)
+    assert status == _sign.OK and residual <= 1e-12
+    assert np.array_equal(factors.lu, kept)  # no new factorization
+    assert 2 <= steps <= 5  # linear, not one step
+    assert np.linalg.norm(p - p2) <= 1e-9 * np.linalg.norm(p2)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_chord_refactors_when_the_stored_operator_is_far(seed: int) -> None:
+    """Factors from a problem far away (A moved by 30 %): the steps stop contracting,
+    the operator is factored afresh and the answer is scipy's; or, within the step
+    budget, the solve says NOT_CONVERGED. Never an OK answer off the reference."""
+    (A, B, Q, R, N, p1), (A2, _, _, _, _, p2) = _sdre_drift(seed, 0.3)
+    factors = _sign.make_chord_factors(A.shape[0])
+    _chord(A, B, Q, R, N, p1.copy(), factors)  # factors at the first problem
+    kept = factors.lu.copy()
+    p = p2 + 1e-4 * np.linalg.norm(p2) * np.eye(A.shape[0])  # a good guess, stale operator
+    status, _, residual = _chord(A2, B, Q, R, N, p, factors)
+    assert not np.array_equal(factors.lu, kept)
+    if status == _sign.OK:
+        assert residual <= 1e-8
+        assert np.linalg.norm(p - p2) <= 1e-7 * np.linalg.norm(p2)
+    else:
+        assert status == _sign.NOT_CONVERGED
+
+
+def test_chord_factors_are_empty_above_the_kronecker_size() -> None:
+    """Above KRONECKER_MAX_N states there is no Kronecker operator to keep."""
+    assert _sign.make_chord_factors(_sign.KRONECKER_MAX_N).lu.shape[0] > 0
+    assert _sign.make_chord_factors(_sign.KRONECKER_MAX_N + 1).lu.shape == (0, 0)

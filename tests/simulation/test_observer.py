@@ -137,3 +137,20 @@ def test_observer_step_is_timed_apart(model) -> None:  # type: ignore[no-untyped
     assert np.all(res.diagnostics["solve_time"] > 0)
     untimed = _run(model, obs)
     assert np.all(np.isnan(untimed.diagnostics["observer_time"]))
+
+
+def test_dual_coordinates_are_balanced_and_exact(model) -> None:  # type: ignore[no-untyped-def]
+    """The loop's dual CARE is solved in x = T D z, D the powers of 2 that balance the
+    filter's error matrix at the origin: an exact change of variables, after which the
+    dual CARE (solved here by scipy) gives the posed problem's L."""
+    T = np.array([[2.0, 1.0], [0.5, 3.0]])
+    obs = Observer(ma=np.zeros((1, 2)), mx=C, w=1e4 * W, v=V, coordinates=T)
+    rec, _ = obs.records(model[0].kernel_plant(), 10, 100.0, 10)
+    d = np.linalg.solve(T, rec.t)
+    assert np.count_nonzero(d - np.diag(np.diag(d))) == 0
+    np.testing.assert_array_equal(np.exp2(np.round(np.log2(np.diag(d)))), np.diag(d))
+    np.testing.assert_allclose(rec.tinv @ rec.t, np.eye(2), atol=1e-15)
+    az, cz = rec.tinv @ A @ rec.t, C @ rec.t
+    pz = sl.solve_continuous_are(az.T, cz.T, rec.w, V)
+    P = sl.solve_continuous_are(A.T, C.T, 1e4 * W, V)
+    np.testing.assert_allclose(rec.t @ pz @ cz.T, P @ C.T, rtol=1e-9)

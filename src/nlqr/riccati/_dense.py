@@ -130,11 +130,10 @@ def lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def cholesky_inverse(a: np.ndarray, low: np.ndarray, out: np.ndarray) -> bool:
-    """Inverse of a symmetric positive definite matrix by Cholesky, into ``out``.
-
-    Returns False when ``a`` is not (numerically) positive definite.
-    """
+def cholesky(a: np.ndarray, low: np.ndarray) -> bool:
+    """The Cholesky factor of a symmetric matrix (its lower triangle read) into ``low``,
+    with zeros above the diagonal. Returns False when ``a`` is not (numerically)
+    positive definite, the test the Lyapunov certificates need."""
     m = a.shape[0]
     for j in range(m):
         s = a[j, j]
@@ -151,6 +150,18 @@ def cholesky_inverse(a: np.ndarray, low: np.ndarray, out: np.ndarray) -> bool:
             low[i, j] = t / d
         for i in range(j):
             low[i, j] = 0.0
+    return True
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def cholesky_inverse(a: np.ndarray, low: np.ndarray, out: np.ndarray) -> bool:
+    """Inverse of a symmetric positive definite matrix by Cholesky, into ``out``.
+
+    Returns False when ``a`` is not (numerically) positive definite.
+    """
+    m = a.shape[0]
+    if not cholesky(a, low):
+        return False
     # out = L^-T L^-1: invert L column by column into out (as L^-1), then form the product
     for i in range(m):
         for j in range(m):

@@ -143,6 +143,27 @@ def make_workspace(n: int, m: int) -> Workspace:
     )
 
 
+class ChordFactors(NamedTuple):
+    """The Lyapunov operator that :func:`care_chord_into` keeps from one solve to the next.
+
+    Made by :func:`make_chord_factors`; N = n(n+1)/2 for n <= KRONECKER_MAX_N, else 0
+    (no chord steps).
+    """
+
+    lu: np.ndarray  # (N, N)  LU factors of the Kronecker matrix of a closed loop
+    piv: np.ndarray  # (N,) int64  their pivots
+    fresh: np.ndarray  # (1,) bool  lu holds a factorization
+
+
+@nb.njit(cache=True, nogil=True)
+def make_chord_factors(n: int) -> ChordFactors:
+    """Allocate :class:`ChordFactors` for n states (from Python or compiled code)."""
+    nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 0
+    return ChordFactors(
+        np.zeros((nk, nk)), np.zeros(nk, dtype=np.int64), np.zeros(1, dtype=np.bool_)
+    )
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _finite(a: np.ndarray) -> bool:
     for i in range(a.shape[0]):
@@ -323,16 +344,24 @@ def lyapunov_kron(
     lambda_i + lambda_j = 0). Unlike :func:`lyapunov_sign` it certifies nothing about
     the stability of ``a``.
     """
-    n = a.shape[0]
     kron_assemble(a, m)
+    ok, _ = lu_factor(m, piv)
+    if not ok:
+        return False
+    kron_solve(m, piv, c, x, v)
+    return True
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def kron_solve(m: np.ndarray, piv: np.ndarray, c: np.ndarray, x: np.ndarray, v: np.ndarray) -> None:
+    """X of a'X + X a + c = 0 from the LU factors ``m``, ``piv`` of a's Kronecker matrix
+    (:func:`kron_assemble`, :func:`~nlqr.riccati._dense.lu_factor`); ``v`` (N,) is scratch."""
+    n = x.shape[0]
     row = 0
     for i in range(n):
         for j in range(i, n):
             v[row] = -c[i, j]
             row += 1
-    ok, _ = lu_factor(m, piv)
-    if not ok:
-        return False
     lu_solve(m, piv, v)
     row = 0
     for i in range(n):
@@ -340,7 +369,6 @@ def lyapunov_kron(
             x[i, j] = v[row]
             x[j, i] = v[row]
             row += 1
-    return True
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -822,6 +850,81 @@ def care_newton_into(
         steps += 1
         if not _newton_step(at, t[1], t[2], p, ws, tol, max_iter):
             return NOT_CONVERGED, steps, np.inf
+        residual = _residual(at, g, qt, p, t[0], t[1], t[2])
+    if not _gain(b, p, nmat, has_n, ws.rinv, ws.btp, k):
+        return NOT_CONVERGED, steps, np.inf
+    if not (residual <= res_tol):
+        return NOT_CONVERGED, steps, residual
+    return OK, steps, residual
+
+
+CHORD_MIN_CONTRACTION = 1e-3
+""":func:`care_chord_into` factors its Lyapunov operator afresh after a step that lowered
+the residual by less than this factor."""
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def care_chord_into(
+    a: np.ndarray,
+    b: np.ndarray,
+    q: np.ndarray,
+    r: np.ndarray,
+    nmat: np.ndarray,
+    has_n: bool,
+    target: float,
+    res_tol: float,
+    max_steps: int,
+    ws: Workspace,
+    chord: ChordFactors,
+    p: np.ndarray,
+    k: np.ndarray,
+) -> tuple[int, int, float]:
+    """Warm start by the chord method: Newton-Kleinman steps with a kept Lyapunov operator.
+
+    Each step is :func:`_newton_step`'s defect correction, F'D + DF = -Res(P), P <- P + D,
+    but F is the closed loop A~ - GP at the P where ``chord.lu`` was factored, which may
+    be an earlier solve's. Newton's step has F at the current P; with F from a nearby P
+    the steps converge linearly, at a rate of the order of the relative change of F
+    (the chord method: C. T. Kelley, Iterative Methods for Linear and Nonlinear
+    Equations, SIAM, 1995, section 5.4). A sample of an SDRE then pays back-substitutions
+    of the Kronecker system (N^2 work) instead of a factorization (N^3 / 3) per step.
+    The operator is factored at the current P when ``chord.fresh`` is False and after a
+    step that lowered the residual by less than :data:`CHORD_MIN_CONTRACTION`. Stops
+    once the relative residual is at most ``target`` or after ``max_steps`` steps, and
+    accepts the answer when it is at most ``res_tol``. (Newton's steps stop at 1e-12:
+    with quadratic convergence the last digits cost at most one step; here each further
+    digit or two costs a step.) For n <= KRONECKER_MAX_N only. Returns ``(status,
+    steps, residual)`` as :func:`care_newton_into`; the caller must still certify the
+    closed loop.
+    """
+    if input_fault(a, b, q, r, nmat, has_n) != 0:
+        return INVALID_INPUT, 0, np.inf
+    at, qt, g, t = ws.at, ws.qt, ws.g, ws.t
+    if not _prepare(a, b, q, r, nmat, has_n, ws.rinv, ws.lr, ws.brinv, ws.rinv_nt, at, qt, g):
+        return INVALID_INPUT, 0, np.inf
+    n = p.shape[0]
+    acl, d = ws.lyap[0], ws.lyap[1]
+    residual = _residual(at, g, qt, p, t[0], t[1], t[2])  # of the guess; GP in t[1]
+    prev = np.inf
+    steps = 0
+    while residual > target and steps < max_steps:
+        if not chord.fresh[0] or residual > CHORD_MIN_CONTRACTION * prev:
+            for i in range(n):
+                for j in range(n):
+                    acl[i, j] = at[i, j] - t[1][i, j]
+            kron_assemble(acl, chord.lu)
+            chord.fresh[0] = lu_factor(chord.lu, chord.piv)[0]
+            if not chord.fresh[0]:
+                return NOT_CONVERGED, steps, np.inf
+        kron_solve(chord.lu, chord.piv, t[2], d, ws.kvec)
+        if not _finite(d):
+            chord.fresh[0] = False
+            return NOT_CONVERGED, steps, np.inf
+        for i in range(n):
+            for j in range(n):
+                p[i, j] += d[i, j]
+        steps += 1
+        prev = residual
         residual = _residual(at, g, qt, p, t[0], t[1], t[2])
     if not _gain(b, p, nmat, has_n, ws.rinv, ws.btp, k):
         return NOT_CONVERGED, steps, np.inf

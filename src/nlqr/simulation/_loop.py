@@ -86,6 +86,18 @@ COMPLETED, INPUT_FAULT, WEIGHT_FAULT, DIVERGED = 0, 1, 2, 3
 """How the loop ended: the stop codes :func:`closed_loop` returns."""
 
 OBS_NONE, OBS_SDRE, OBS_FIXED = 0, 1, 2
+
+CHORD_STEPS = 4
+"""Largest number of chord steps of the filter's warm start (:func:`_observer_gain`).
+On the realistic quarter car's filter (6 states, 3 sensors, 2,000 samples over the
+11 cm bump) the dual CARE took 1-4 steps with 0.4 factorizations a sample, and 1 sample
+in 2,000 went to the cold solve; with at most 2 steps, 233 did."""
+
+CHORD_TARGET = 1e-10
+"""The relative residual at which the filter's chord steps stop: a hundredth of the
+acceptance tolerance (``res_tol``, 1e-8). Stopping at 1e-12, as Newton's steps do, took
+2.6 steps a sample instead of 2.2, and the dual CARE 1.2x as long (best of 30
+interleaved runs: 15.8 against 13.1 us)."""
 """Observer modes: full state; the SDRE Kalman-Bucy filter; a fixed-gain filter."""
 
 
@@ -232,6 +244,7 @@ class ObserverBuffers(NamedTuple):
     tb: np.ndarray  # (2,) int64, the clock's struct timespec
     solved: np.ndarray  # (1,) bool: the last sample's dual CARE was solved (po holds it)
     sq: np.ndarray  # (n, n) scratch of the certificate
+    chord: Any  # the warm start's Lyapunov operator (riccati._sign.ChordFactors)
 
 
 def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> ObserverBuffers:
@@ -242,7 +255,7 @@ def make_observer_buffers(n: int, m: int, p: int, substeps: int = 1) -> Observer
         z(n), z((n, n)), z((n, p)), z((n, p)), z((p, n)), z((n, n)), z((n, n)), z((n, n)),
         z((n, m)), z(n), z(n), z(n), z(n), z(n), z(n), z(p), _sign.make_workspace(n, p),
         z(m), z((n, n)), z((4 * substeps, n)), z((4 * substeps, n)), z(2, dtype=np.int64),
-        z(1, dtype=np.bool_), z((n, n)),
+        z(1, dtype=np.bool_), z((n, n)), _sign.make_chord_factors(n),
     )  # fmt: skip
 
 
@@ -491,10 +504,12 @@ def _rk4_step(kern, problem, buf, j, h, cost):  # type: ignore[no-untyped-def]  
 def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``), solved in the
     coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Warm-started
-    (``settings.warm``): up to WARM_NEWTON_STEPS Newton-Kleinman steps from the last
-    sample's solution, accepted with the residual check and a Lyapunov certificate of
-    the closed loop (:func:`_lyapunov_certificate`); otherwise, and cold, the control
-    CARE's solve (sign method, residual check, Hurwitz certificate by a sign iteration).
+    (``settings.warm``) from the last sample's solution: up to :data:`CHORD_STEPS` chord
+    steps (:func:`nlqr.riccati._sign.care_chord_into`; above KRONECKER_MAX_N states,
+    WARM_NEWTON_STEPS Newton-Kleinman steps), accepted with the residual check and a
+    Lyapunov certificate of the closed loop (:func:`_lyapunov_certificate`); otherwise,
+    and cold, the control CARE's solve (sign method, residual check, Hurwitz certificate
+    by a sign iteration).
     Returns whether the sample had a stabilizing solution; without one the last gain is
     kept."""
     n = a.shape[0]
@@ -525,10 +540,16 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
             ob.ct[j, r] = acc
     status = _sign.NOT_CONVERGED
     if settings.warm and ob.solved[0]:
-        status, _, _ = _sign.care_newton_into(
-            ob.at, ob.ct, obs.w, obs.v, ob.zn, True, settings.tol, settings.max_iter,
-            settings.res_tol, WARM_NEWTON_STEPS, ob.ws, ob.po, ob.kt,
-        )  # fmt: skip
+        if ob.chord.lu.shape[0] > 0:
+            status, _, _ = _sign.care_chord_into(
+                ob.at, ob.ct, obs.w, obs.v, ob.zn, False, CHORD_TARGET, settings.res_tol,
+                CHORD_STEPS, ob.ws, ob.chord, ob.po, ob.kt,
+            )  # fmt: skip
+        else:
+            status, _, _ = _sign.care_newton_into(
+                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, settings.tol, settings.max_iter,
+                settings.res_tol, WARM_NEWTON_STEPS, ob.ws, ob.po, ob.kt,
+            )  # fmt: skip
         if status == _sign.OK and not _lyapunov_certificate(ob):
             status = _sign.NOT_CONVERGED
     if status != _sign.OK:
@@ -572,9 +593,7 @@ def _lyapunov_certificate(ob):  # type: ignore[no-untyped-def]  # pragma: no cov
             for k in range(n):
                 acc += f[k, i] * pp[k, j] + pp[i, k] * f[k, j]
             m[i, j] = -acc
-    if not _dense.cholesky_inverse(pp, ob.oa, ob.sq):
-        return False
-    return _dense.cholesky_inverse(m, ob.oa, ob.sq)
+    return _dense.cholesky(pp, ob.sq) and _dense.cholesky(m, ob.sq)
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")

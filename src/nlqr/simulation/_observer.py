@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+import scipy.linalg
 
 from ..exceptions import InputError, NLQRError
 from ..model import KernelPlant
@@ -183,7 +184,7 @@ class Observer:
                 gain = np.zeros((n, self.p))
         self._check_step(plant, gain, 1.0 / (rate * substeps))
         mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
-        t, tinv, w_z = self._dual_coordinates()
+        t, tinv, w_z = self._dual_coordinates(plant, gain)
         obs = _loop.LoopObserver(
             mode, self.ma, self.mx, w_z, self.v,
             np.ascontiguousarray(noise), self.xhat0.copy(), gain, t, tinv, lo, hi,
@@ -224,9 +225,27 @@ class Observer:
         c = (self.ma @ a + self.mx) @ t
         return t @ solve_care((tinv @ a @ t).T, c.T, w_z, self.v).K.T
 
-    def _dual_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """T, T^-1 and W_z = T^-1 W T^-T (symmetrized): the dual CARE's coordinates."""
+    def _dual_coordinates(
+        self, plant: KernelPlant | None = None, gain: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """T, T^-1 and W_z = T^-1 W T^-T (symmetrized): the dual CARE's coordinates.
+
+        With the ``plant`` and the origin's ``gain`` L, T is followed by the diagonal
+        D (powers of 2, so exact) that balances the filter's error matrix
+        T^-1 (A - L C) T at the origin (``scipy.linalg.matrix_balance``): x = T D z.
+        The warm start's Newton steps solve Lyapunov equations in that matrix; on the
+        quarter car in relative coordinates it spans entries from 1e-3 to 1e7, and
+        unbalanced, the Kronecker system of the Lyapunov solve had condition 1.5e14 and
+        was refused as singular at 44 % of the samples, which then went to the cold
+        sign solve; balanced, its condition is 7e5 and 1 sample in 2,000 goes cold.
+        """
         t = self.coordinates
         tinv = np.linalg.inv(t)
+        if plant is not None and gain is not None:
+            a, _ = plant.matrices(np.zeros(plant.n_states))
+            f = tinv @ (a - gain @ (self.ma @ a + self.mx)) @ t
+            _, (scale, _) = scipy.linalg.matrix_balance(f, permute=False, separate=True)
+            t = t * scale  # T D
+            tinv = tinv / scale[:, None]  # D^-1 T^-1
         w_z = tinv @ self.w @ tinv.T
         return t, tinv, 0.5 * (w_z + w_z.T)
