@@ -154,3 +154,33 @@ def test_dual_coordinates_are_balanced_and_exact(model) -> None:  # type: ignore
     pz = sl.solve_continuous_are(az.T, cz.T, rec.w, V)
     P = sl.solve_continuous_are(A.T, C.T, 1e4 * W, V)
     np.testing.assert_allclose(rec.t @ pz @ cz.T, P @ C.T, rtol=1e-9)
+
+
+def test_dual_care_is_at_the_estimate_with_the_midpoint_design() -> None:
+    """The dual CARE is solved at A(x^) whatever the control design. x1' = -x1 - x1^3 is
+    uncontrolled and decoupled from the controlled x2, and each has its own sensor, so
+    the filter's x1 estimate depends on A(x^) alone: it must be the same under the
+    sampled design and under the midpoint design, whose re-solve freezes the model at
+    a predicted state. (Until 2026-12-16 the filter took that model: the estimates
+    differed by 2e-4.)"""
+    x1, x2, u = sp.symbols("x1 x2 u")
+    plant = SymbolicPlant(states=[x1, x2], inputs=[u], f=[-x1 - x1**3, -x2 + u],
+                          name="obs_midpoint")  # fmt: skip
+    cost = SymbolicCost(plant, outputs={"x": [x1, x2], "u": u}, weights={"x": 1.0, "u": 1.0})
+    obs = Observer(ma=np.zeros((2, 2)), mx=np.eye(2), w=W, v=np.diag([0.01, 0.01]),
+                   xhat0=[0.3, 0.0])  # fmt: skip
+    runs = {
+        design: simulate_compiled(
+            plant,
+            cost,
+            t_final=1.0,
+            x0=[1.2, 1.0],
+            control_rate=50.0,
+            substeps=20,
+            observer=obs,
+            design=design,
+        )  # fmt: skip
+        for design in ("sampled", "sampled-midpoint")
+    }
+    a, b = (runs[d].diagnostics["xhat"] for d in ("sampled", "sampled-midpoint"))
+    np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0, atol=1e-13)

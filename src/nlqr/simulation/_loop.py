@@ -408,9 +408,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
             out.cost[j + 1] = cost
         if observed:
             # the observer step, after the sample: the dual CARE at the estimate the
-            # controller used (A(xh) is still in buf.a), then the filter over the sample
+            # controller used (A(xh) is in buf.a), then the filter over the sample
             # with the readings taken at the plant's RK4 stages
             t_obs = monotonic(ob.tb) if settings.timed else 0.0
+            if settings.midpoint:  # the re-solve left A(x predicted) in buf.a
+                call_sdc(kern, xc, pp, buf.a, buf.b)
             if obs.mode == OBS_SDRE:
                 out.obs_fallback[s] = not _observer_gain(obs, ob, buf.a, settings)
             _observer_sample(kern, pp, obs, ob, u, s, sub, h, out)
