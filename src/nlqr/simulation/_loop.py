@@ -86,6 +86,7 @@ COMPLETED, INPUT_FAULT, WEIGHT_FAULT, DIVERGED = 0, 1, 2, 3
 """How the loop ended: the stop codes :func:`closed_loop` returns."""
 
 OBS_NONE, OBS_SDRE, OBS_FIXED = 0, 1, 2
+"""Observer modes: full state; the SDRE Kalman-Bucy filter; a fixed-gain filter."""
 
 CHORD_STEPS = 4
 """Largest number of chord steps of the filter's warm start (:func:`_observer_gain`).
@@ -98,7 +99,6 @@ CHORD_TARGET = 1e-10
 acceptance tolerance (``res_tol``, 1e-8). Stopping at 1e-12, as Newton's steps do, took
 2.6 steps a sample instead of 2.2, and the dual CARE 1.2x as long (best of 30
 interleaved runs: 15.8 against 13.1 us)."""
-"""Observer modes: full state; the SDRE Kalman-Bucy filter; a fixed-gain filter."""
 
 
 class LoopProblem(NamedTuple):

@@ -85,7 +85,8 @@ class Observer:
         Seed of the noise.
     coordinates : array_like (n, n), optional
         T, invertible: the coordinates x = T z in which the dual CARE is solved
-        (default the identity).
+        (default the identity). The loop follows T with the exact diagonal scaling that
+        balances the filter's error matrix at the origin.
     u_min, u_max : array_like (m,), optional
         Input limits the filter knows: it integrates its model with clip(u, u_min,
         u_max), the force a saturating actuator applies (default unlimited).
@@ -233,7 +234,7 @@ class Observer:
         With the ``plant`` and the origin's ``gain`` L, T is followed by the diagonal
         D (powers of 2, so exact) that balances the filter's error matrix
         T^-1 (A - L C) T at the origin (``scipy.linalg.matrix_balance``): x = T D z.
-        The warm start's Newton steps solve Lyapunov equations in that matrix; on the
+        The warm start's steps solve Lyapunov equations in that matrix; on the
         quarter car in relative coordinates it spans entries from 1e-3 to 1e7, and
         unbalanced, the Kronecker system of the Lyapunov solve had condition 1.5e14 and
         was refused as singular at 44 % of the samples, which then went to the cold
