@@ -104,6 +104,8 @@ def test_bench_json_keys(tmp_path, capsys):
         "deadline_misses_100us",
         "sampled_step_us_p50",
         "preview_step_us_p50",
+        "midpoint_step_us_p50",
+        "midpoint_preview_step_us_p50",
         "nmpc_step_ms_p50",
         "nmpc_over_sdre_preview_step",
         "observer_control_step_us_p50",
@@ -117,6 +119,7 @@ def test_bench_json_keys(tmp_path, capsys):
     assert data["samples"] == data["nmpc_samples"] == 50
     assert data["nmpc_failures"] == 0 and data["nmpc_step_ms_p50"] > 0
     assert data["sampled_fallbacks"] == data["preview_fallbacks"] == 0
+    assert data["midpoint_fallbacks"] == data["midpoint_preview_fallbacks"] == 0
     assert 0 < data["sdre_step_us_p50"] <= data["sdre_step_us_p99"] <= data["sdre_step_us_max"]
     captured = capsys.readouterr()
     assert "p50" in captured.out and "the control step (same run" in captured.out

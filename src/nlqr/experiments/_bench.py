@@ -15,6 +15,9 @@ The scenario is the seed's SDW quarter car at 1 kHz over the 11 cm bump (a = 0.0
   each the best of several runs too;
 * the first-call time of the compiled loop in this process (compile, or load from
   numba's on-disk cache) on its own;
+* the CW step p50 (best of the timed runs) with the sampled-data design, with it and
+  :data:`PREVIEW_S` of road preview, and the same two re-frozen half a hold ahead
+  (``design="sampled-midpoint"``);
 * output feedback: the realistic car (3.5 kN, 1/30 s lag, unilateral tyre) with the
   study's SDW + road holding and the SDRE Kalman-Bucy filter on its three noisy sensors
   (``nlqr suspension``'s ``feedback = observer``), over the same bump: in the same
@@ -179,7 +182,7 @@ def _wall(fn: Callable[[], object], repeats: int, progress: Callable[[str], None
 def bench_stages(settings: BenchSettings) -> int:
     """How many times :func:`run_bench` calls its ``progress`` callback."""
     loops = 3 * settings.python_repeats if settings.python_loops else 0
-    return 2 + 6 * settings.repeats + loops + int(settings.nmpc)
+    return 2 + 8 * settings.repeats + loops + int(settings.nmpc)
 
 
 def _observer_figures(
@@ -283,11 +286,13 @@ def run_bench(
         "compile_timed_s": compile_timed_s,
         "compile_cache_hit": cache_hit,
     }
-    # the options of the loop: the sampled-data design and road preview (CW, as issue 12)
+    # the options of the loop: the sampled-data designs and road preview (CW, as issue 12)
     cw = cw_cost(car)
     for key, options in (
         ("sampled", {"design": "sampled"}),
         ("preview", {"design": "sampled", "preview": PREVIEW_S}),
+        ("midpoint", {"design": "sampled-midpoint"}),
+        ("midpoint_preview", {"design": "sampled-midpoint", "preview": PREVIEW_S}),
     ):
         step_runs = []
         for _ in range(s.repeats):

@@ -92,7 +92,7 @@ CHORD_STEPS = 4
 """Largest number of chord steps of the filter's warm start (:func:`_observer_gain`).
 On the realistic quarter car's filter (6 states, 3 sensors, 2,000 samples over the
 11 cm bump) the dual CARE took 1-4 steps with 0.4 factorizations a sample, and 1 sample
-in 2,000 went to the cold solve; with at most 2 steps, 233 did."""
+in 2,000 went to the cold solve; with at most 2 steps (stopping at 1e-12), 233 did."""
 
 CHORD_TARGET = 1e-10
 """The relative residual at which the filter's chord steps stop: a hundredth of the
