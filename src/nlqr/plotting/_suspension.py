@@ -65,8 +65,8 @@ def _histories(
 
 
 def _summary(study: SuspensionStudy, path: Path) -> Path | None:
-    m = study.metrics
-    df = m[m["road"].str.startswith("iso") & (m["feedback"] == "state")]
+    m = study.full_state
+    df = m[m["road"].str.startswith("iso")]
     if df.empty:
         return None
     classes = sorted(df["road"].unique())
@@ -104,8 +104,8 @@ def _summary(study: SuspensionStudy, path: Path) -> Path | None:
 
 
 def _tradeoff(study: SuspensionStudy, path: Path) -> Path | None:
-    m = study.metrics
-    df = m[m["road"].str.startswith("iso") & (m["feedback"] == "state")]
+    m = study.full_state
+    df = m[m["road"].str.startswith("iso")]
     if df.empty:
         return None
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")

@@ -21,6 +21,11 @@ region ends at 2.785 on the negative real axis; the margin covers the SDRE gain'
 change away from the origin)."""
 
 
+def _fastest(error: np.ndarray) -> float:
+    """Largest modulus of the eigenvalues of a filter's error matrix, rad/s."""
+    return float(np.max(np.abs(np.linalg.eigvals(error))))
+
+
 def _matrix(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
@@ -183,9 +188,10 @@ class Observer:
                 gain = self.fixed_gain(plant)
             except NLQRError:
                 gain = np.zeros((n, self.p))
-        self._check_step(plant, gain, 1.0 / (rate * substeps))
+        error = self._error_matrix(plant, gain)
+        self._check_step(error, 1.0 / (rate * substeps))
         mode = _loop.OBS_SDRE if self.gain == "sdre" else _loop.OBS_FIXED
-        t, tinv, w_z = self._dual_coordinates(plant, gain)
+        t, tinv, w_z = self._dual_coordinates(error)
         obs = _loop.LoopObserver(
             mode, self.ma, self.mx, w_z, self.v,
             np.ascontiguousarray(noise), self.xhat0.copy(), gain, t, tinv, lo, hi,
@@ -200,13 +206,19 @@ class Observer:
         filter with ``h |lambda|`` > :data:`RK4_LIMIT`. ``gain`` defaults to
         :meth:`fixed_gain`.
         """
-        a, _ = plant.matrices(np.zeros(plant.n_states))
         gain = self.fixed_gain(plant) if gain is None else gain
-        return float(np.max(np.abs(np.linalg.eigvals(a - gain @ (self.ma @ a + self.mx)))))
+        return _fastest(self._error_matrix(plant, gain))
 
-    def _check_step(self, plant: KernelPlant, gain: np.ndarray, h: float) -> None:
-        """Refuse a filter too fast for the loop's RK4 step (:meth:`fastest_mode`)."""
-        fastest = self.fastest_mode(plant, gain)
+    def _error_matrix(self, plant: KernelPlant, gain: np.ndarray) -> np.ndarray:
+        """A - L C (n, n) at the origin: the filter's error dynamics there."""
+        a, _ = plant.matrices(np.zeros(plant.n_states))
+        return a - gain @ (self.ma @ a + self.mx)
+
+    @staticmethod
+    def _check_step(error: np.ndarray, h: float) -> None:
+        """Refuse a filter whose error matrix ``error`` is too fast for the loop's RK4
+        step (:meth:`fastest_mode`)."""
+        fastest = _fastest(error)
         if fastest * h > RK4_LIMIT:
             raise InputError(
                 f"w, v: the filter's fastest error mode at the origin, |lambda| = "
@@ -227,13 +239,13 @@ class Observer:
         return t @ solve_care((tinv @ a @ t).T, c.T, w_z, self.v).K.T
 
     def _dual_coordinates(
-        self, plant: KernelPlant | None = None, gain: np.ndarray | None = None
+        self, error: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """T, T^-1 and W_z = T^-1 W T^-T (symmetrized): the dual CARE's coordinates.
 
-        With the ``plant`` and the origin's ``gain`` L, T is followed by the diagonal
-        D (powers of 2, so exact) that balances the filter's error matrix
-        T^-1 (A - L C) T at the origin (``scipy.linalg.matrix_balance``): x = T D z.
+        With the filter's error matrix A - L C at the origin (:meth:`_error_matrix`), T
+        is followed by the diagonal D (powers of 2, so exact) that balances
+        T^-1 (A - L C) T (``scipy.linalg.matrix_balance``): x = T D z.
         The warm start's steps solve Lyapunov equations in that matrix; on the
         quarter car in relative coordinates it spans entries from 1e-3 to 1e7, and
         unbalanced, the Kronecker system of the Lyapunov solve had condition 1.5e14 and
@@ -242,9 +254,8 @@ class Observer:
         """
         t = self.coordinates
         tinv = np.linalg.inv(t)
-        if plant is not None and gain is not None:
-            a, _ = plant.matrices(np.zeros(plant.n_states))
-            f = tinv @ (a - gain @ (self.ma @ a + self.mx)) @ t
+        if error is not None:
+            f = tinv @ error @ t
             _, (scale, _) = scipy.linalg.matrix_balance(f, permute=False, separate=True)
             t = t * scale  # T D
             tinv = tinv / scale[:, None]  # D^-1 T^-1

@@ -31,7 +31,7 @@ def _table(df: pd.DataFrame, columns: dict[str, str]) -> str:
 def road_holding_rows(study: SuspensionStudy, roads: Sequence[str], speed: float) -> pd.DataFrame:
     """SDW + road holding against CW on ``roads`` at ``speed``: one row per (road, actuator),
     full-state feedback."""
-    df = study.metrics[study.metrics["feedback"] == "state"]
+    df = study.full_state
     rows = []
     for road in roads:
         for actuator in study.config.actuators:
@@ -151,7 +151,7 @@ def _checks(study: SuspensionStudy) -> list[str]:
 
 
 def _wheel_hop(study: SuspensionStudy) -> list[str]:
-    df = study.metrics[(study.metrics["error"] == "") & (study.metrics["feedback"] == "state")]
+    df = study.full_state[study.full_state["error"] == ""]
     hop = df.groupby(["actuator", "controller"], sort=False)[
         ["wheel_hop_damping", "wheel_hop_frequency"]
     ].first()

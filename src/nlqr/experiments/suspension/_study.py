@@ -174,6 +174,11 @@ class SuspensionStudy:
     metrics: pd.DataFrame
     results: dict[tuple[str, float, str, str], SimulationResult]
 
+    @property
+    def full_state(self) -> pd.DataFrame:
+        """The rows of the full-state-feedback runs (``feedback = state``)."""
+        return self.metrics[self.metrics["feedback"] == "state"]
+
 
 def run_suspension_study(
     config: SuspensionConfig | None = None,
