@@ -12,6 +12,13 @@ number of samples. The rounds alternate C and numba, so both see the same load; 
 ratios are per round. It also checks that the harness's controls equal the library's,
 and cross-compiles for a Cortex-M7 when ``arm-none-eabi-gcc`` is installed.
 
+Then the same for output feedback: the realistic suspension of ``nlqr codegen
+suspension`` (SDW with road holding, the limited actuator, its SDRE filter on three
+sensors) over the 5.5 cm bump, 2 s at 1 kHz, warm. The harness replays the sensor
+readings of the library's run at its RK4 stages and times the control step and the
+filter's step (the dual CARE and the filter's RK4 steps over the sample) apart; the
+numba figures are the loop's own clocks of the same two parts.
+
 A script rather than ``nlqr bench --codegen``: it builds and runs a C program with the
 system compiler, a developer's measurement, not something the library's users need at
 run time; and ``nlqr bench`` stays one job (the loop's real-time figures).
@@ -87,6 +94,141 @@ def _m7_cycle_estimate(n: int, iters_cold: float, steps_warm: float) -> dict[str
     return out
 
 
+def _build(code, tmp: Path, cc: str) -> dict[str, Path]:
+    """The harness (``codegen_harness.c.in``) with ``code``, for each of FLAG_SETS."""
+    write_c(code, tmp)
+    harness = (HERE / "codegen_harness.c.in").read_text()
+    harness = harness.replace("@PREFIX@", code.prefix).replace("@UPPER@", code.prefix.upper())
+    (tmp / "harness.c").write_text(harness)
+    exes = {}
+    for key, flags in FLAG_SETS.items():
+        exe = tmp / f"harness_{key}"
+        cmd = [cc, *STRICT_FLAGS, *flags, "-I", str(tmp), str(tmp / "harness.c"),
+               str(tmp / f"{code.prefix}.c"), "-o", str(exe), "-lm"]  # fmt: skip
+        subprocess.run(cmd, check=True)
+        exes[key] = exe
+    return exes
+
+
+def _run_harness(exe: Path, tmp: Path, samples: int, repeats: int, warm: int):
+    """Run a harness over ``tmp/inputs.bin``: (times in us, controls, clock cost in ns)."""
+    tfile, ufile = tmp / "t.bin", tmp / "u.bin"
+    proc = subprocess.run(
+        [str(exe), str(tmp / "inputs.bin"), str(samples), str(repeats), str(warm),
+         str(tfile), str(ufile)],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    return np.fromfile(tfile) / 1e3, np.fromfile(ufile), float(proc.stdout.strip())
+
+
+def _stage_readings(car, road, observer, res, t_final: float, rate: float, substeps: int):
+    """The sensor readings (samples, 4 substeps, p) at the plant's RK4 stages of the
+    library's run ``res``, with the noise the run drew: the filter's inputs."""
+    from nlqr.simulation._simulate import _grid
+
+    kp = car.kernel_plant()
+    _, samples, _, h, wh = _grid(kp, road, t_final, rate, substeps, None)
+    noise = observer.records(kp, samples, rate, substeps)[0].noise
+    rhs, pp, n = kp.functions.rhs, kp.param_values, car.n_states
+    ma, mx = observer.ma, observer.mx
+    y = np.zeros((samples, 4 * substeps, ma.shape[0]))
+    k = np.zeros((4, n))
+    for j in range(samples * substeps):
+        s, jj = divmod(j, substeps)
+        x, u, t = res.x[j], res.u[j], j * h
+        xs = x
+        for r, (dt, frac, w) in enumerate(((0.0, 0.0, 0), (0.5, 0.5, 1), (0.5, 0.5, 1),
+                                           (1.0, 1.0, 2))):  # fmt: skip
+            if r:
+                xs = x + frac * h * k[r - 1]
+            rhs(t + dt * h, xs, u, wh[2 * j + w], pp, k[r])
+            y[s, 4 * jj + r] = ma @ k[r] + mx @ xs + noise[s]
+    return y
+
+
+def _observer_bench(cc: str, rounds: int, steps: int) -> dict:
+    """The realistic suspension's output-feedback step (``nlqr codegen suspension``):
+    the C control step and filter step (the dual CARE and 10 RK4 steps of the filter)
+    against the numba loop's, over the 5.5 cm bump, 2 s at 1 kHz, warm."""
+    from nlqr.experiments.suspension import output_feedback_design
+
+    car, cost, observer, rate, substeps = output_feedback_design()
+    road = car.road_input(nlqr.Bump(a=0.055))
+    code = generate_c(cost, name="suspension", observer=observer, control_rate=rate,
+                      substeps=substeps)  # fmt: skip
+
+    def numba_run(timed: bool):
+        return nlqr.simulate_compiled(
+            car, cost, road, t_final=2.0, substeps=substeps, observer=observer, timed=timed,
+            on_fallback="ignore",
+        )  # fmt: skip
+
+    ref = numba_run(False)
+    readings = _stage_readings(car, road, observer, ref, 2.0, rate, substeps)
+    samples = readings.shape[0]
+    repeats = max(1, steps // samples)
+    out: dict = {"state_bytes": code.state_bytes, "steps_per_config": samples * repeats}
+    per_round: dict[str, list[dict]] = {}
+    ratios: dict[str, list[float]] = {}
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        exes = _build(code, tmp, cc)
+        (tmp / "inputs.bin").write_bytes(np.ascontiguousarray(readings).tobytes())
+        for r in range(rounds):
+            c_stats = {}
+            for key, exe in exes.items():
+                t_us, u_c, _ = _run_harness(exe, tmp, samples, repeats, 1)
+                half = t_us.size // 2
+                if r == 0:
+                    diff = np.max(np.abs(u_c - ref.u[::substeps][:samples, 0]))
+                    out.setdefault("u_max_abs_diff_vs_library", {})[key] = float(diff)
+                c_stats[key] = (_stats(t_us[:half]), _stats(t_us[half:]))
+                per_round.setdefault(f"c_{key}_control", []).append(c_stats[key][0])
+                per_round.setdefault(f"c_{key}_filter", []).append(c_stats[key][1])
+            runs = [numba_run(True) for _ in range(repeats)]
+            nb = tuple(
+                _stats(np.concatenate([x.diagnostics[key] for x in runs]) * 1e6)
+                for key in ("solve_time", "observer_time")
+            )
+            per_round.setdefault("numba_control", []).append(nb[0])
+            per_round.setdefault("numba_filter", []).append(nb[1])
+            for key in exes:
+                for i, part in enumerate(("control", "filter")):
+                    ratios.setdefault(f"numba_over_c_{key}_{part}_p50", []).append(
+                        nb[i]["p50"] / c_stats[key][i]["p50"]
+                    )
+            print(
+                f"observer round {r + 1}: numba control {nb[0]['p50']:.2f} filter "
+                f"{nb[1]['p50']:.2f} us; "
+                + "; ".join(
+                    f"C {k} control {c[0]['p50']:.2f} filter {c[1]['p50']:.2f} us"
+                    for k, c in c_stats.items()
+                ),  # fmt: skip
+                flush=True,
+            )
+    out["timings_us"] = _best(per_round)
+    out["ratios_same_round"] = {k: {"median": float(np.median(v)), "all": v}
+                                for k, v in ratios.items()}  # fmt: skip
+    arm = find_arm_compiler()
+    if arm is not None:
+        with tempfile.TemporaryDirectory() as tmp_name:
+            out["cortex_m7"] = cortex_m7_report(code, Path(tmp_name))
+    return out
+
+
+def _best(per_round: dict[str, list[dict]]) -> dict[str, dict]:
+    best = {}
+    for key, rows in per_round.items():
+        p50s = [row["p50"] for row in rows]
+        best[key] = {
+            "p50_best_round": min(p50s),
+            "p50_all_rounds": p50s,
+            "p99_median_of_rounds": float(np.median([row["p99"] for row in rows])),
+            "max_over_rounds": max(row["max"] for row in rows),
+        }
+    return best
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000, help="timed steps per config")
@@ -117,19 +259,8 @@ def main(argv: list[str] | None = None) -> dict:
     }
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        write_c(code, tmp)
-        harness = (HERE / "codegen_harness.c.in").read_text()
-        harness = harness.replace("@PREFIX@", code.prefix)
-        harness = harness.replace("@UPPER@", code.prefix.upper())
-        (tmp / "harness.c").write_text(harness)
-        (tmp / "states.bin").write_bytes(xs.tobytes())
-        exes = {}
-        for key, flags in FLAG_SETS.items():
-            exe = tmp / f"harness_{key}"
-            cmd = [cc, *STRICT_FLAGS, *flags, "-I", str(tmp), str(tmp / "harness.c"),
-                   str(tmp / f"{code.prefix}.c"), "-o", str(exe), "-lm"]  # fmt: skip
-            subprocess.run(cmd, check=True)
-            exes[key] = exe
+        exes = _build(code, tmp, cc)
+        (tmp / "inputs.bin").write_bytes(xs.tobytes())
         per_round: dict[str, list[dict]] = {}
         ratios: dict[str, list[float]] = {}
         agree: dict[str, float] = {}
@@ -139,15 +270,8 @@ def main(argv: list[str] | None = None) -> dict:
                 mode = "warm" if warm else "cold"
                 c_stats = {}
                 for key, exe in exes.items():
-                    tfile, ufile = tmp / "t.bin", tmp / "u.bin"
-                    proc = subprocess.run(
-                        [str(exe), str(tmp / "states.bin"), str(samples), str(repeats),
-                         str(warm), str(tfile), str(ufile)],
-                        check=True, capture_output=True, text=True,
-                    )  # fmt: skip
-                    overhead.append(float(proc.stdout.strip()))
-                    t_us = np.fromfile(tfile) / 1e3
-                    u_c = np.fromfile(ufile)
+                    t_us, u_c, clock = _run_harness(exe, tmp, samples, repeats, warm)
+                    overhead.append(clock)
                     if r == 0 and warm == 1:
                         # the harness replays the warm loop's states: its warm controls are
                         # the loop's own
@@ -171,16 +295,7 @@ def main(argv: list[str] | None = None) -> dict:
                 )
         out["clock_overhead_ns_median"] = float(np.median(overhead))
         out["u_max_abs_diff_vs_library_warm"] = agree
-    best = {}
-    for key, rows in per_round.items():
-        p50s = [row["p50"] for row in rows]
-        best[key] = {
-            "p50_best_round": min(p50s),
-            "p50_all_rounds": p50s,
-            "p99_median_of_rounds": float(np.median([row["p99"] for row in rows])),
-            "max_over_rounds": max(row["max"] for row in rows),
-        }
-    out["timings_us"] = best
+    out["timings_us"] = _best(per_round)
     out["ratios_same_round"] = {k: {"median": float(np.median(v)), "all": v}
                                 for k, v in ratios.items()}  # fmt: skip
     iters_cold = float(np.median(ref[0].diagnostics["iterations"]))
@@ -199,6 +314,7 @@ def main(argv: list[str] | None = None) -> dict:
         out["cortex_m7"]["estimate"] = _m7_cycle_estimate(
             code.n_states, iters_cold, out["newton_steps_warm_p50"]
         )
+    out["observer"] = _observer_bench(cc, args.rounds, args.steps)
     out["load_average_before"] = list(load_before)
     out["load_average_after"] = list(os.getloadavg())
     out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
@@ -222,6 +338,18 @@ def _report(out: dict) -> None:
     print(f"controls vs the library (warm): {out['u_max_abs_diff_vs_library_warm']}")
     print(f"clock read: {out['clock_overhead_ns_median']:.0f} ns (included in the C figures)")
     print(f"Cortex-M7: {out['cortex_m7']}")
+    obs = out["observer"]
+    print(f"realistic suspension with its filter (state {obs['state_bytes']} bytes):")
+    for key, row in obs["timings_us"].items():
+        print(f"  {key:<20}{row['p50_best_round']:>18.2f}{row['p99_median_of_rounds']:>9.2f}"
+              f"{row['max_over_rounds']:>9.1f}")  # fmt: skip
+    for key, row in obs["ratios_same_round"].items():
+        print(
+            f"  {key}: {row['median']:.2f}x (rounds: {', '.join(f'{v:.2f}' for v in row['all'])})"
+        )
+    print(f"  controls vs the library: {obs['u_max_abs_diff_vs_library']}")
+    if "cortex_m7" in obs:
+        print(f"  Cortex-M7: {obs['cortex_m7']}")
 
 
 if __name__ == "__main__":

@@ -31,8 +31,9 @@ def _compiles(directory: Path, stem: str) -> None:
 
 @pytest.mark.parametrize(
     ("model", "stem"),
-    [("quarter-car", "nlqr_quarter_car"), (f"{EXAMPLES}/cart_pole.py:make_cost", "nlqr_cart_pole")],
-)
+    [("quarter-car", "nlqr_quarter_car"), (f"{EXAMPLES}/cart_pole.py:make_cost", "nlqr_cart_pole"),
+     ("suspension", "nlqr_suspension")],
+)  # fmt: skip
 def test_codegen_writes_a_c_and_an_h_that_compile(tmp_path, capsys, model, stem):
     out = tmp_path / "gen"
     assert main(["codegen", model, "--out", str(out)]) == 0
@@ -42,6 +43,9 @@ def test_codegen_writes_a_c_and_an_h_that_compile(tmp_path, capsys, model, stem)
     header = (out / f"{stem}.h").read_text()
     assert f"int {stem}_step({stem}_state *state" in header
     assert f"void {stem}_init(" in header and f"void {stem}_reset(" in header
+    # the realistic suspension comes with its filter, the others without one
+    assert (f"int {stem}_observe(" in header) == (model == "suspension")
+    assert ("p = 3 sensors" in printed) == (model == "suspension")
     _compiles(out, stem)
 
 
@@ -77,16 +81,33 @@ def _arm_compiler() -> str:
     return found
 
 
-def test_cortex_m7_build(tmp_path, capsys):
-    """Warning-free for the M7 (strict flags); no static memory; a bounded, static stack."""
+def _suspension_code():
+    from nlqr.experiments.suspension import output_feedback_design
+
+    design = output_feedback_design()
+    return generate_c(design.cost, name="suspension", observer=design.observer,
+                      control_rate=design.control_rate, substeps=design.substeps)  # fmt: skip
+
+
+@pytest.mark.parametrize("which", ["quarter_car", "suspension"])
+def test_cortex_m7_build(tmp_path, capsys, which):
+    """Warning-free for the M7 (strict flags); no static memory; a bounded, static stack;
+    for the realistic suspension, with its filter's step too."""
     cc = _arm_compiler()
-    code = generate_c(sdw_cost(QuarterCar()), name="quarter_car")
+    if which == "quarter_car":
+        code = generate_c(sdw_cost(QuarterCar()), name="quarter_car")
+    else:
+        code = _suspension_code()
     report = cortex_m7_report(code, tmp_path, compiler=cc)
     with capsys.disabled():
-        print(f"\nCortex-M7 ({report['flags']}): text {report['text']} B, data "
+        print(f"\nCortex-M7, {which} ({report['flags']}): text {report['text']} B, data "
               f"{report['data']} B, bss {report['bss']} B, stack {report['stack']} B "
-              f"({' > '.join(report['stack_path'])}), state {report['state_bytes']} B")  # fmt: skip
+              f"({' > '.join(report['stack_path'])}), observe stack "
+              f"{report.get('observe_stack', '-')} B, state {report['state_bytes']} B")  # fmt: skip
     assert report["data"] == 0 and report["bss"] == 0  # all memory is the caller's state
     assert report["stack_bounded"]
-    assert report["stack_path"][0] == "nlqr_quarter_car_step" and len(report["stack_path"]) > 1
+    assert report["stack_path"][0] == f"nlqr_{which}_step" and len(report["stack_path"]) > 1
     assert 0 < report["stack"] < 4096 and 0 < report["text"] < 64 * 1024
+    if which == "suspension":
+        assert report["observe_stack_path"][0] == "nlqr_suspension_observe"
+        assert 0 < report["observe_stack"] < 4096

@@ -110,6 +110,14 @@ class CStep:
         self._xp = self._x.ctypes.data_as(dptr)
         self._up = self._u.ctypes.data_as(dptr)
         self._sp = ctypes.addressof(self._state)
+        if code.n_sensors:
+            self._observe = getattr(self._lib, f"{pre}_observe")
+            self._observe.argtypes = [ctypes.c_void_p, dptr, dptr, ctypes.POINTER(_Diag)]
+            self._observe.restype = ctypes.c_int
+            self._uo = np.zeros(code.n_inputs)
+            self._y = np.zeros((4 * code.substeps, code.n_sensors))
+            self._uop = self._uo.ctypes.data_as(dptr)
+            self._yp = self._y.ctypes.data_as(dptr)
 
     def reset(self) -> None:
         """Forget the warm start's history and the held gain."""
@@ -118,19 +126,43 @@ class CStep:
     def params(self, which: str = "pp") -> np.ndarray:
         """A view of the plant (``"pp"``) or cost (``"cp"``) parameters in the state."""
         count = len(self._code.plant_params if which == "pp" else self._code.cost_params)
+        return self._doubles(which, count)
+
+    def _doubles(self, field: str, count: int) -> np.ndarray:
         return np.frombuffer(
             memoryview(self._state).cast("B"),
             dtype=np.float64,
             count=count,
-            offset=self._code.offsets[which],
+            offset=self._code.offsets[field],
         )
 
-    def __call__(self, x: Any) -> tuple[np.ndarray, dict[str, float]]:
-        """One step at state ``x`` (n,): the control u (m,) and the diagnostics."""
-        self._x[:] = np.asarray(x, dtype=np.float64)
-        status = self._step(self._sp, self._xp, self._up, ctypes.byref(self._diag))
+    @property
+    def xhat(self) -> np.ndarray:
+        """A view of the filter's estimate x^ (n,) in the state (with an observer)."""
+        return self._doubles("xhat", self._code.n_states)
+
+    @property
+    def gain(self) -> np.ndarray:
+        """A view of the filter's gain L (n, p) in the state (with an observer)."""
+        code = self._code
+        return self._doubles("gain", code.n_states * code.n_sensors).reshape(
+            code.n_states, code.n_sensors
+        )
+
+    def observe(self, u: Any, y: Any) -> dict[str, float]:
+        """The filter over one sample (``nlqr_<name>_observe``): the applied control
+        ``u`` (m,) and the readings ``y`` (4 substeps, p) at the RK4 stages; returns the
+        diagnostics of the sample's dual CARE."""
+        if not self._code.n_sensors:
+            raise InputError("observe: this code was generated without an observer")
+        self._uo[:] = np.asarray(u, dtype=np.float64)
+        self._y[:, :] = np.asarray(y, dtype=np.float64)
+        status = self._observe(self._sp, self._uop, self._yp, ctypes.byref(self._diag))
+        return self._diagnostics(status)
+
+    def _diagnostics(self, status: int) -> dict[str, float]:
         d = self._diag
-        return self._u.copy(), {
+        return {
             "status": status,
             "detail": d.detail,
             "iterations": d.iterations,
@@ -138,3 +170,9 @@ class CStep:
             "warm": bool(d.warm),
             "fallback": bool(d.fallback),
         }
+
+    def __call__(self, x: Any) -> tuple[np.ndarray, dict[str, float]]:
+        """One step at state ``x`` (n,): the control u (m,) and the diagnostics."""
+        self._x[:] = np.asarray(x, dtype=np.float64)
+        status = self._step(self._sp, self._xp, self._up, ctypes.byref(self._diag))
+        return self._u.copy(), self._diagnostics(status)

@@ -12,15 +12,21 @@ Lyapunov system's n(n+1)/2), so every loop bound there is a constant.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from ..exceptions import InputError
 from ..model import SymbolicCost, SymbolicPlant
 from ..riccati._care import DEFAULT_RESIDUAL_TOL, DEFAULT_TOL
-from ..riccati._sign import KRONECKER_MAX_N
+from ..riccati._sign import CHORD_MIN_CONTRACTION, KRONECKER_MAX_N
+from ..simulation import Observer
+from ..simulation._loop import CHORD_STEPS, CHORD_TARGET
 from ._printer import c_matrix_body, ipow_helpers
 
 __all__ = ["GeneratedC", "generate_c", "write_c"]
@@ -49,6 +55,9 @@ class GeneratedC:
         The text of ``nlqr_<name>.h`` and ``nlqr_<name>.c``.
     n_states, n_inputs : int
         n and m.
+    n_sensors, substeps : int
+        p and the filter's RK4 steps per sample, with an observer (``nlqr_<name>_observe``);
+        0 without.
     state_bytes : int
         ``sizeof(nlqr_<name>_state)``: all the step's memory (parameters, the warm
         start's history and the work arrays), checked at compile time.
@@ -61,6 +70,8 @@ class GeneratedC:
     source: str
     n_states: int
     n_inputs: int
+    n_sensors: int
+    substeps: int
     state_bytes: int
     offsets: dict[str, int]
     plant_params: tuple[str, ...]
@@ -72,9 +83,11 @@ class GeneratedC:
         return f"nlqr_{self.name}"
 
 
-def _layout(n: int, m: int, np_alloc: int, nc_alloc: int) -> tuple[list[str], int, dict[str, int]]:
+def _layout(
+    n: int, m: int, np_alloc: int, nc_alloc: int, p: int = 0
+) -> tuple[list[str], int, dict[str, int]]:
     """The state struct's fields (doubles first, then ints), its size in bytes and the
-    byte offset of each field."""
+    byte offset of each field; with ``p`` > 0 sensors, the filter's too."""
     nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
     lyap = 2 if n <= KRONECKER_MAX_N else 6
     nn = n * n
@@ -113,6 +126,29 @@ def _layout(n: int, m: int, np_alloc: int, nc_alloc: int) -> tuple[list[str], in
         ("kvec", nk, "its right-hand side"),
         ("dscale", n, "symplectic balancing D"),
     ]
+    if p:
+        doubles += [
+            ("xhat", n, "the filter's estimate x^ (init and reset set the design's)"),
+            ("gain", n * p, "the filter's gain L (n, p)"),
+            ("d_a", nn, "the dual CARE's A_z' = (T^-1 A(x^) T)'"),
+            ("d_b", n * p, "its B = C_z' = (C T)'"),
+            ("d_q", nn, "its Q = W_z"),
+            ("d_nm", n * p, "its N = 0"),
+            ("d_r", p * p, "its R = V"),
+            ("d_p", nn, "its solution, the warm start's guess"),
+            ("d_k", p * n, "its gain V^-1 C_z P"),
+            ("d_rinv", p * p, "V^-1"),
+            ("d_lr", p * p, "Cholesky factor of V"),
+            ("d_brinv", n * p, "C_z' V^-1"),
+            ("d_rinv_nt", p * n, "V^-1 N' = 0"),
+            ("d_btp", p * n, "C_z P"),
+            ("chord", nk * nk, "the chord steps' Lyapunov operator, LU factors"),
+            ("oa", nn, "A at a filter stage"),
+            ("ob", n * m, "B at a filter stage"),
+            ("ostage", 5 * n, "the filter's RK4 stages and stage state"),
+            ("uf", m, "the input the filter integrates, clip(u, u_lo, u_hi)"),
+            ("innov", p, "the innovation at a stage"),
+        ]
     ints = [
         ("piv", 2 * n, "pivots at size 2n"),
         ("npiv", n, "pivots at size n"),
@@ -121,6 +157,12 @@ def _layout(n: int, m: int, np_alloc: int, nc_alloc: int) -> tuple[list[str], in
         ("streak", 1, "consecutive samples solved"),
         ("have_last", 1, "1 once a gain has been found"),
     ]
+    if p:
+        ints += [
+            ("chord_piv", nk, "the chord operator's pivots"),
+            ("chord_fresh", 1, "1 while chord holds a factorization"),
+            ("solved", 1, "1 when the last sample's dual CARE was solved (d_p holds it)"),
+        ]
     lines = []
     offsets: dict[str, int] = {}
     at = 0
@@ -129,7 +171,7 @@ def _layout(n: int, m: int, np_alloc: int, nc_alloc: int) -> tuple[list[str], in
         offsets[fname] = at
         at += 8 * size
     for fname, size, doc in ints:
-        dim = f"[{size}]" if fname in ("piv", "npiv", "kpiv") else ""
+        dim = f"[{size}]" if fname in ("piv", "npiv", "kpiv", "chord_piv") else ""
         lines.append(f"    int {fname}{dim}; /* {doc} */")
         offsets[fname] = at
         at += 4 * size
@@ -177,11 +219,61 @@ def _model_functions(plant: SymbolicPlant, cost: SymbolicCost) -> str:
     return "\n".join(lines)
 
 
-def _literal_list(values: list[float]) -> str:
-    return "{" + ", ".join(repr(float(v)) for v in (values or [0.0])) + "}"
+def _c_array(values: Any) -> str:
+    """A C initializer list of doubles (infinities as HUGE_VAL)."""
+    flat = [float(v) for v in np.ravel(values)] or [0.0]
+    text = ("HUGE_VAL" if v == np.inf else "-HUGE_VAL" if v == -np.inf else repr(v) for v in flat)
+    return "{" + ", ".join(text) + "}"
 
 
-def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
+def _care_solver(template: str, field_prefix: str, suffix: str, inputs: str) -> str:
+    """One instance of the CARE solver template: its matrices are the state's fields
+    ``field_prefix + name``, its functions ``name + suffix``, its input count ``inputs``."""
+    return template.replace("@F@", field_prefix).replace("@CS@", suffix).replace("@M@", inputs)
+
+
+def _observer_source(
+    template: str,
+    care: str,
+    plant: SymbolicPlant,
+    observer: Observer,
+    control_rate: float,
+    substeps: int,
+) -> str:
+    """The filter's C (``observer.c.in``): the dual CARE's solver instance and the
+    design's constants, as :meth:`nlqr.Observer.records` computes them for the loop."""
+    rec, _ = observer.records(plant.kernel_plant(), 1, control_rate, substeps)
+    subs = {
+        "@DUAL_SOLVER@": _care_solver(care, "d_", "_dual_", "P_"),
+        "@OBS_SDRE@": "1" if observer.gain == "sdre" else "0",
+        "@CHORD_STEPS@": str(CHORD_STEPS),
+        "@CHORD_TARGET@": repr(CHORD_TARGET),
+        "@CHORD_MIN_CONTRACTION@": repr(CHORD_MIN_CONTRACTION),
+        "@OBS_H@": repr(1.0 / (control_rate * substeps)),  # the loop's h (_grid)
+        "@OBS_MA@": _c_array(rec.ma),
+        "@OBS_MX@": _c_array(rec.mx),
+        "@OBS_W@": _c_array(rec.w),
+        "@OBS_V@": _c_array(rec.v),
+        "@OBS_T@": _c_array(rec.t),
+        "@OBS_TINV@": _c_array(rec.tinv),
+        "@OBS_ULO@": _c_array(rec.u_lo),
+        "@OBS_UHI@": _c_array(rec.u_hi),
+        "@OBS_GAIN0@": _c_array(rec.gain),
+        "@OBS_XHAT0@": _c_array(rec.xhat0),
+    }
+    for key, value in subs.items():
+        template = template.replace(key, value)
+    return template
+
+
+def generate_c(
+    cost: SymbolicCost,
+    *,
+    name: str,
+    observer: Observer | None = None,
+    control_rate: float | None = None,
+    substeps: int = 1,
+) -> GeneratedC:
     """The C99 SDRE step of ``cost`` and its plant (``cost.plant``), as text.
 
     Parameters
@@ -192,6 +284,15 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
     name : str
         Model name: lower case letters, digits and ``_``, starting with a letter, at
         most 40 characters.
+    observer : Observer, optional
+        Output feedback: also generate the filter, ``nlqr_<name>_observe``, as
+        :func:`nlqr.simulate_compiled` runs it with this observer (the dual CARE at the
+        estimate at every sample, or the fixed gain, and the filter's RK4 steps). Its
+        sensor noise and bias are the simulation's, not the code's: the code reads y.
+    control_rate : float, optional
+        The sample rate, Hz; required with ``observer``.
+    substeps : int
+        The filter's RK4 steps per sample (``simulate_compiled``'s ``substeps``).
 
     Returns
     -------
@@ -200,8 +301,9 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
     Raises
     ------
     nlqr.InputError
-        A cost that is not a SymbolicCost, a plant that is not a SymbolicPlant, or a
-        bad ``name``.
+        A cost that is not a SymbolicCost, a plant that is not a SymbolicPlant, a bad
+        ``name``, an observer without a positive ``control_rate``, a bad ``substeps``,
+        or a filter the observer refuses (:meth:`nlqr.Observer.records`).
 
     Examples
     --------
@@ -225,13 +327,24 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
             "name: expected lower-case letters, digits and '_', starting with a letter, "
             f"at most 40 characters, found {name!r}"
         )
+    if observer is not None and not isinstance(observer, Observer):
+        raise InputError(f"observer: expected an nlqr.Observer, found {type(observer).__name__}")
+    if observer is not None and not (
+        isinstance(control_rate, int | float) and math.isfinite(control_rate) and control_rate > 0
+    ):
+        raise InputError(
+            f"control_rate: expected a rate > 0 Hz with an observer, found {control_rate!r}"
+        )
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise InputError(f"substeps: expected a positive integer, found {substeps!r}")
     from .. import __version__
 
     n, m = plant.n_states, plant.n_inputs
+    p = 0 if observer is None else observer.p
     pvals = [float(v) for v in plant.param_values]
     cvals = [float(v) for v in cost.param_values]
     np_alloc, nc_alloc = max(len(pvals), 1), max(len(cvals), 1)
-    fields, size, offsets = _layout(n, m, np_alloc, nc_alloc)
+    fields, size, offsets = _layout(n, m, np_alloc, nc_alloc, p)
     nk = n * (n + 1) // 2 if n <= KRONECKER_MAX_N else 1
     prefix = f"nlqr_{name}"
     upper = prefix.upper()
@@ -241,9 +354,10 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
         "@MODEL@": name,
         "@VERSION@": __version__,
     }
-    header = _header(plant, cost, prefix, upper, fields, size, nk)
+    header = _header(plant, cost, prefix, upper, fields, size, nk, p, substeps)
     templates = resources.files("nlqr.codegen")
     source = templates.joinpath("sdre_step.c.in").read_text()
+    care = templates.joinpath("care.c.in").read_text()
     sized_lu = templates.joinpath("sized_lu.c.in").read_text()
     sized_sign = templates.joinpath("sized_sign.c.in").read_text()
     blocks = [(sized_lu, "N2_", "2n", 2 * n), (sized_lu, "N_", "n", n)]
@@ -256,10 +370,19 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
         .replace("UNROLL_OUTER_ ", "UNROLL_ " if value <= FULL_UNROLL_MAX else "")
         for t, size_, sfx, value in blocks
     )
+    filter_c = ""
+    if observer is not None:
+        assert control_rate is not None  # checked above
+        filter_c = _observer_source(
+            templates.joinpath("observer.c.in").read_text(), care, plant, observer,
+            float(control_rate), substeps,
+        )  # fmt: skip
     source = source.replace("@SIZED_KERNELS@", sized)
+    source = source.replace("@CARE_SOLVER@", _care_solver(care, "", "_", "M_"))
+    source = source.replace("@OBSERVER@", filter_c)
     source = source.replace("@MODEL_FUNCTIONS@", _model_functions(plant, cost))
-    source = source.replace("@PLANT_PARAMS@", _literal_list(pvals))
-    source = source.replace("@COST_PARAMS@", _literal_list(cvals))
+    source = source.replace("@PLANT_PARAMS@", _c_array(pvals))
+    source = source.replace("@COST_PARAMS@", _c_array(cvals))
     for key, value in subs.items():
         source = source.replace(key, value)
         header = header.replace(key, value)
@@ -269,6 +392,8 @@ def generate_c(cost: SymbolicCost, *, name: str) -> GeneratedC:
         source=source,
         n_states=n,
         n_inputs=m,
+        n_sensors=p,
+        substeps=substeps if observer is not None else 0,
         state_bytes=size,
         offsets=offsets,
         plant_params=plant.param_names,
@@ -284,12 +409,33 @@ def _header(
     fields: list[str],
     size: int,
     nk: int,
+    p: int,
+    substeps: int,
 ) -> str:
     n, m = plant.n_states, plant.n_inputs
     states = ", ".join(str(s) for s in plant.states)
     inputs = ", ".join(str(s) for s in plant.inputs)
     pnames = ", ".join(plant.param_names) or "none"
     cnames = ", ".join(cost.param_names) or "none"
+    filter_doc, filter_defs, filter_proto = "", "", ""
+    if p:
+        filter_doc = f"""
+ * Output feedback: the filter's estimate is state.xhat (init and reset set the
+ * design's first estimate). At every sample call {prefix}_step(&s, s.xhat, u, &diag),
+ * apply u, and when the sample is over {prefix}_observe(&s, u, y, &diag): the dual CARE
+ * at the estimate (its gain state.gain, L (n, p)), then {upper}_SUBSTEPS RK4 steps of
+ * the filter over the sample. y holds the {p} sensor readings at the four stages of
+ * each RK4 step (times t, t + h/2, t + h/2, t + h; 4 * SUBSTEPS rows of P); a sensor
+ * read once per sample gives the same row 4 * SUBSTEPS times. Returns {upper}_OK, or
+ * the dual CARE's status when it had no usable solution (the last gain is kept and
+ * diag.fallback = 1).
+ *"""
+        filter_defs = f"""#define {upper}_P {p}
+#define {upper}_SUBSTEPS {substeps}
+"""
+        filter_proto = f"""int {prefix}_observe({prefix}_state *state, const double u[{upper}_M],
+                     const double y[4 * {upper}_SUBSTEPS * {upper}_P], {prefix}_diag *diag_out);
+"""
     return f"""/* {prefix}.h: the SDRE step of the model "@MODEL@", generated by nlqr @VERSION@.
  * Do not edit: regenerate with `nlqr codegen`.
  *
@@ -305,7 +451,7 @@ def _header(
  * (diag.detail: 1 A, 2 B, 3 Q, 4 R, 5 N non-finite, 6 Q, 7 R asymmetric, 8 R not
  * positive definite), or {upper}_WEIGHT_FAULT (diag.detail - 1 is the output whose
  * weight is negative or not finite).
- *
+ *{filter_doc}
  * Memory: everything is in {prefix}_state, {upper}_STATE_BYTES bytes; no heap, no
  * static data but the parameter defaults; only <math.h>. The worst case is bounded:
  * at most {upper}_MAX_ITER sign iterations per solve (two solves and 3 + 4
@@ -323,7 +469,7 @@ def _header(
 #define {upper}_TOL {DEFAULT_TOL!r}
 #define {upper}_RES_TOL {DEFAULT_RESIDUAL_TOL!r}
 #define {upper}_STATE_BYTES {size}
-
+{filter_defs}
 #define {upper}_OK 0
 #define {upper}_NOT_CONVERGED 1
 #define {upper}_NO_STABILIZING 2
@@ -349,7 +495,7 @@ void {prefix}_reset({prefix}_state *state);
 int {prefix}_step({prefix}_state *state, const double x[{upper}_N], double u_out[{upper}_M],
                   {prefix}_diag *diag_out);
 unsigned long {prefix}_state_size(void);
-
+{filter_proto}
 #endif
 """
 

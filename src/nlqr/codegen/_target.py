@@ -91,7 +91,8 @@ def cortex_m7_report(
     read-only data), ``data`` and ``bss`` (static memory), ``stack`` (the worst-case
     stack of ``nlqr_<name>_step``, libm's frames excluded), ``stack_path`` (that call
     chain), ``stack_bounded`` (no dynamic frames) and ``state_bytes`` (the caller's
-    state struct).
+    state struct); with a filter also ``observe_stack`` and ``observe_stack_path``, of
+    ``nlqr_<name>_observe``.
 
     Raises
     ------
@@ -128,7 +129,7 @@ def cortex_m7_report(
     root = f"{code.prefix}_step"  # a public function: its title has no file prefix
     stack, path, bounded = _worst_stack(graph, root)
     version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True)
-    return {
+    report = {
         "compiler": version.stdout.splitlines()[0],
         "flags": " ".join([*opt, *CORTEX_M7_FLAGS]),
         "text": text,
@@ -139,3 +140,8 @@ def cortex_m7_report(
         "stack_bounded": bounded,
         "state_bytes": code.state_bytes,
     }
+    if code.n_sensors:
+        stack, path, bounded = _worst_stack(graph, f"{code.prefix}_observe")
+        report.update(observe_stack=stack, observe_stack_path=path)
+        report["stack_bounded"] = report["stack_bounded"] and bounded
+    return report

@@ -11,7 +11,7 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from ...model import KernelCost
 from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
 from ...riccati import solve_care
 from ...roads import Bump, ISO8608Road, Road
-from ...simulation import SimulationResult, simulate_compiled
+from ...simulation import Observer, SimulationResult, simulate_compiled
 from ...simulation._observer import RK4_LIMIT
 from ..runner import REQUIRED, FunctionRunner, Metric, Objective, Parameter, ParamValue
 from ._sensors import suspension_observer
@@ -30,8 +30,12 @@ __all__ = [
     "CONTROLLERS",
     "FEEDBACKS",
     "SUSPENSION",
+    "OutputFeedbackDesign",
     "build_case",
+    "case_defaults",
     "case_metrics",
+    "case_observer",
+    "output_feedback_design",
     "run_case",
     "simulate_case",
     "wheel_hop",
@@ -90,29 +94,63 @@ def build_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Road]:
     return car, cost, road
 
 
-def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, SimulationResult]:
-    """Simulate one case; returns the car, the cost, the result.
+def case_observer(car: QuarterCar, case: Mapping[str, Any]) -> tuple[Observer | None, int]:
+    """The filter of a case and the RK4 substeps its run takes.
 
-    ``case["feedback"]`` (default ``"state"``) chooses full-state feedback or a filter
-    on the sensors of :func:`~._sensors.suspension_observer` (``"observer"``: SDRE
-    gain, ``"observer-fixed"``: the origin's gain), seeded by the road seed. A filter
-    run takes more RK4 substeps than ``case["substeps"]`` where the filter's fastest
-    error mode needs them (``h |lambda| <= 2.5``; on class D at 20 m/s, 11 instead of 10).
+    ``case["feedback"]`` (default ``"state"``): no filter, or the sensors of
+    :func:`~._sensors.suspension_observer` with the SDRE gain (``"observer"``) or the
+    origin's (``"observer-fixed"``), seeded by the road seed. A filter takes more
+    substeps than ``case["substeps"]`` where its fastest error mode needs them
+    (``h |lambda| <= 2.5``; on class D at 20 m/s, 11 instead of 10).
     """
-    car, cost, road = build_case(case)
-    rate = float(case["control_rate"])
     feedback = case.get("feedback", "state")
     if feedback not in FEEDBACKS:
         raise InputError(f"feedback: expected one of {', '.join(FEEDBACKS)}, found {feedback!r}")
-    observer = None
     substeps = int(case["substeps"])
-    if feedback != "state":
-        gain = "sdre" if feedback == "observer" else "fixed"
-        observer = suspension_observer(car, case, gain=gain, seed=int(case["seed"]))
-        # the filter's road estimate is fast on rough roads (about 2.7e4 rad/s on class D
-        # at 20 m/s): take the RK4 steps its stability needs, no fewer than the case's
-        fastest = observer.fastest_mode(car.kernel_plant())
-        substeps = max(substeps, math.ceil(fastest / (RK4_LIMIT * rate)))
+    if feedback == "state":
+        return None, substeps
+    gain = "sdre" if feedback == "observer" else "fixed"
+    observer = suspension_observer(car, case, gain=gain, seed=int(case["seed"]))
+    # the filter's road estimate is fast on rough roads (about 2.7e4 rad/s on class D at
+    # 20 m/s): take the RK4 steps its stability needs, no fewer than the case's
+    fastest = observer.fastest_mode(car.kernel_plant())
+    rate = float(case["control_rate"])
+    return observer, max(substeps, math.ceil(fastest / (RK4_LIMIT * rate)))
+
+
+class OutputFeedbackDesign(NamedTuple):
+    """A case's controller and filter (:func:`output_feedback_design`)."""
+
+    car: QuarterCar
+    cost: KernelCost  # bound to the car
+    observer: Observer
+    control_rate: float  # Hz
+    substeps: int  # the RK4 steps per sample the filter needs
+
+
+def output_feedback_design(**changes: ParamValue) -> OutputFeedbackDesign:
+    """The controller and the SDRE filter of a case: the declared defaults with
+    ``feedback="observer"``, 1 kHz and 10 substeps, updated by ``changes`` (e.g.
+    ``feedback="observer-fixed"``, ``seed``); the substeps are those the filter needs
+    (:func:`case_observer`). What ``nlqr codegen suspension`` generates C for.
+    """
+    case: dict[str, Any] = {**case_defaults(), "feedback": "observer", "control_rate": 1000.0,
+            "substeps": 10, "duration": 1.0, **changes}  # fmt: skip
+    car, cost, _ = build_case(case)
+    observer, substeps = case_observer(car, case)
+    if observer is None:
+        raise InputError("feedback: expected 'observer' or 'observer-fixed', found 'state'")
+    return OutputFeedbackDesign(car, cost, observer, float(case["control_rate"]), substeps)
+
+
+def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, SimulationResult]:
+    """Simulate one case; returns the car, the cost, the result.
+
+    ``case["feedback"]`` chooses full-state feedback or a filter (:func:`case_observer`).
+    """
+    car, cost, road = build_case(case)
+    rate = float(case["control_rate"])
+    observer, substeps = case_observer(car, case)
     res = simulate_compiled(
         car, cost, car.road_input(road), t_final=float(case["duration"]), control_rate=rate,
         substeps=substeps,

@@ -1,0 +1,139 @@
+"""The generated C filter (``nlqr_<name>_observe``) against the library's observer.
+
+The realistic suspension's output-feedback run on the 5.5 cm bump: the controller sees
+the filter's estimate, the filter reads a body and a wheel accelerometer and a
+deflection sensor, with their noise and bias. The plant is integrated here (the RK4 and
+zero-order hold of :func:`nlqr.simulate_compiled`); the C step computes u from the C
+filter's estimate, and the C filter reads the sensors at the plant's RK4 stages, with the
+noise the library's run draws. Every sample's control and estimate must agree with
+``simulate_compiled``'s to 1e-9, with the SDRE filter (warm and cold) and the fixed one.
+"""
+
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c
+from nlqr.codegen._build import STRICT_FLAGS
+from nlqr.exceptions import InputError
+from nlqr.experiments.suspension import output_feedback_design
+from nlqr.roads import Bump
+from nlqr.simulation import simulate_compiled
+from nlqr.simulation._simulate import _grid
+
+pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc/gcc)")
+
+RATE, SUBSTEPS, T_FINAL = 1000.0, 10, 1.0
+
+
+def _design(gain="sdre", seed=3):
+    feedback = "observer" if gain == "sdre" else "observer-fixed"
+    design = output_feedback_design(feedback=feedback, seed=seed, controller="sdw")
+    assert (design.control_rate, design.substeps) == (RATE, SUBSTEPS)
+    road = design.car.road_input(Bump(a=0.055))
+    return design.car, design.cost, road, design.observer
+
+
+def _library(car, cost, road, observer, warm):
+    return simulate_compiled(
+        car, cost, road, t_final=T_FINAL, control_rate=RATE, substeps=SUBSTEPS,
+        observer=observer, warm_start=warm, on_fallback="ignore",
+    )  # fmt: skip
+
+
+def _c_loop(car, road, observer, step):
+    """The output-feedback loop with the C step and the C filter."""
+    kp = car.kernel_plant()
+    x, samples, _, h, wh = _grid(kp, road, T_FINAL, RATE, SUBSTEPS, None)
+    noise = observer.records(kp, samples, RATE, SUBSTEPS)[0].noise
+    rhs, pp = kp.functions.rhs, kp.param_values
+    ma, mx = observer.ma, observer.mx
+    n = x.size
+    us, xhats, diags, obs_diags = [], [step.xhat.copy()], [], []
+    for s in range(samples):
+        u, diag = step(step.xhat)
+        us.append(u)
+        diags.append(diag)
+        y = np.zeros((4 * SUBSTEPS, ma.shape[0]))
+        for jj in range(SUBSTEPS):
+            j = s * SUBSTEPS + jj
+            t = j * h
+            stages = [(t, 0.0, 2 * j), (t + 0.5 * h, 0.5, 2 * j + 1),
+                      (t + 0.5 * h, 0.5, 2 * j + 1), (t + h, 1.0, 2 * j + 2)]  # fmt: skip
+            ks, xs = [], x
+            for r, (ts, frac, w) in enumerate(stages):
+                if r:
+                    xs = x + frac * h * ks[-1]
+                k = np.zeros(n)
+                rhs(ts, xs, u, wh[w], pp, k)
+                ks.append(k)
+                y[4 * jj + r] = ma @ k + mx @ xs + noise[s]
+            x = x + (h / 6.0) * (ks[0] + 2.0 * ks[1] + 2.0 * ks[2] + ks[3])
+        obs_diags.append(step.observe(u, y))
+        xhats.append(step.xhat.copy())
+    return np.array(us), np.array(xhats), diags, obs_diags
+
+
+@pytest.mark.parametrize(
+    ("gain", "warm"), [("sdre", True), ("sdre", False), ("fixed", True)],
+    ids=["sdre-warm", "sdre-cold", "fixed"],
+)  # fmt: skip
+def test_output_feedback_agrees_with_simulate_compiled(tmp_path, gain, warm):
+    car, cost, road, observer = _design(gain)
+    code = generate_c(cost, name="susp", observer=observer, control_rate=RATE,
+                      substeps=SUBSTEPS)  # fmt: skip
+    step = CStep(code, compile_shared(code, tmp_path), warm=warm)
+    res = _library(car, cost, road, observer, warm)
+    u_c, xhat_c, diags, obs_diags = _c_loop(car, road, observer, step)
+    u_lib = res.u[::SUBSTEPS][: u_c.shape[0]]
+    xhat_lib = res.diagnostics["xhat"][::SUBSTEPS]
+    scale_u = max(1.0, np.max(np.abs(u_lib)))
+    assert np.max(np.abs(u_c - u_lib)) <= 1e-9 * scale_u
+    for i in range(car.n_states):  # each state against its own scale
+        scale = max(1e-6, np.max(np.abs(xhat_lib[:, i])))
+        assert np.max(np.abs(xhat_c[:, i] - xhat_lib[:, i])) <= 1e-9 * scale
+    fallback = np.array([d["fallback"] for d in diags])  # the control's held gain
+    np.testing.assert_array_equal(fallback, res.diagnostics["fallback"])
+    fallback = np.array([d["fallback"] for d in obs_diags])  # the filter's
+    np.testing.assert_array_equal(fallback, res.diagnostics["observer_fallback"])
+    if gain == "sdre":
+        warm_c = np.array([d["warm"] for d in obs_diags])
+        assert warm_c.any() == warm  # the chord steps are exercised, or not at all
+        assert not fallback.any()
+
+
+def test_observe_needs_an_observer(tmp_path):
+    car, cost, _, observer = _design()
+    code = generate_c(cost, name="plain")
+    step = CStep(code, compile_shared(code, tmp_path))
+    with pytest.raises(InputError, match="observe"):
+        step.observe(np.zeros(1), np.zeros((4, 3)))
+    with pytest.raises(InputError, match="control_rate"):
+        generate_c(cost, name="susp", observer=observer)
+    with pytest.raises(InputError, match="substeps"):
+        generate_c(cost, name="susp", observer=observer, control_rate=RATE, substeps=0)
+    with pytest.raises(InputError, match="RK4"):  # the filter is too fast for one substep
+        generate_c(cost, name="susp", observer=observer, control_rate=RATE, substeps=1)
+
+
+@pytest.mark.parametrize("gain", ["sdre", "fixed"])
+@pytest.mark.parametrize("opt", [["-O0"], ["-O3", "-march=native"]], ids=["O0", "O3-native"])
+def test_filter_compiles_alone_without_warnings(tmp_path, gain, opt):
+    """The .c with its filter needs only its .h and <math.h>; no warning under the strict
+    flags, with the SDRE gain or the fixed one (whose dual CARE is never called)."""
+    _, cost, _, observer = _design(gain)
+    code = generate_c(cost, name="susp", observer=observer, control_rate=RATE,
+                      substeps=SUBSTEPS)  # fmt: skip
+    (tmp_path / f"{code.prefix}.h").write_text(code.header)
+    (tmp_path / f"{code.prefix}.c").write_text(code.source)
+    proc = subprocess.run(
+        [find_compiler(), *STRICT_FLAGS, *opt, "-c", f"{code.prefix}.c"],
+        cwd=tmp_path, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    includes = [ln for ln in code.source.splitlines() if ln.startswith("#include")]
+    assert includes == ["#include <math.h>", f'#include "{code.prefix}.h"']
+    assert "malloc" not in code.source
