@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c
 from nlqr.codegen._build import STRICT_FLAGS
 from nlqr.exceptions import InputError
+from nlqr.experiments.suspension import output_feedback_design
 from nlqr.plants import QuarterCar, sdw_cost
 from nlqr.roads import Bump
 from nlqr.simulation import simulate_compiled
@@ -172,9 +173,15 @@ def test_faults_are_status_codes(models):
 
 @pytest.mark.parametrize("opt", [["-O0"], ["-O3", "-march=native"]])
 def test_compiles_alone_without_warnings(models, opt, tmp_path):
-    """The .c needs only its .h and <math.h>; no warning under the strict flags."""
-    for model in models.values():
-        code = model.code
+    """The .c needs only its .h and <math.h>; no warning under the strict flags. Also
+    the realistic suspension with its filter, the SDRE gain and the fixed one (whose
+    dual CARE is never called)."""
+    codes = [model.code for model in models.values()]
+    for feedback in ("observer", "observer-fixed"):
+        d = output_feedback_design(feedback=feedback)
+        codes.append(generate_c(d.cost, name="suspension", observer=d.observer,
+                                control_rate=d.control_rate, substeps=d.substeps))  # fmt: skip
+    for code in codes:
         (tmp_path / f"{code.prefix}.h").write_text(code.header)
         (tmp_path / f"{code.prefix}.c").write_text(code.source)
         proc = subprocess.run(

@@ -1,6 +1,7 @@
 """The generated C filter (``nlqr_<name>_observe``) against the library's observer.
 
-The realistic suspension's output-feedback run on the 5.5 cm bump: the controller sees
+The realistic suspension of ``nlqr codegen suspension`` (SDW with road holding, the
+limited actuator) in its output-feedback run on the 5.5 cm bump: the controller sees
 the filter's estimate, the filter reads a body and a wheel accelerometer and a
 deflection sensor, with their noise and bias. The plant is integrated here (the RK4 and
 zero-order hold of :func:`nlqr.simulate_compiled`); the C step computes u from the C
@@ -11,13 +12,10 @@ noise the library's run draws. Every sample's control and estimate must agree wi
 
 from __future__ import annotations
 
-import subprocess
-
 import numpy as np
 import pytest
 
 from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c
-from nlqr.codegen._build import STRICT_FLAGS
 from nlqr.exceptions import InputError
 from nlqr.experiments.suspension import output_feedback_design
 from nlqr.roads import Bump
@@ -31,7 +29,7 @@ RATE, SUBSTEPS, T_FINAL = 1000.0, 10, 1.0
 
 def _design(gain="sdre", seed=3):
     feedback = "observer" if gain == "sdre" else "observer-fixed"
-    design = output_feedback_design(feedback=feedback, seed=seed, controller="sdw")
+    design = output_feedback_design(feedback=feedback, seed=seed)
     assert (design.control_rate, design.substeps) == (RATE, SUBSTEPS)
     road = design.car.road_input(Bump(a=0.055))
     return design.car, design.cost, road, design.observer
@@ -117,23 +115,3 @@ def test_observe_needs_an_observer(tmp_path):
         generate_c(cost, name="susp", observer=observer, control_rate=RATE, substeps=0)
     with pytest.raises(InputError, match="RK4"):  # the filter is too fast for one substep
         generate_c(cost, name="susp", observer=observer, control_rate=RATE, substeps=1)
-
-
-@pytest.mark.parametrize("gain", ["sdre", "fixed"])
-@pytest.mark.parametrize("opt", [["-O0"], ["-O3", "-march=native"]], ids=["O0", "O3-native"])
-def test_filter_compiles_alone_without_warnings(tmp_path, gain, opt):
-    """The .c with its filter needs only its .h and <math.h>; no warning under the strict
-    flags, with the SDRE gain or the fixed one (whose dual CARE is never called)."""
-    _, cost, _, observer = _design(gain)
-    code = generate_c(cost, name="susp", observer=observer, control_rate=RATE,
-                      substeps=SUBSTEPS)  # fmt: skip
-    (tmp_path / f"{code.prefix}.h").write_text(code.header)
-    (tmp_path / f"{code.prefix}.c").write_text(code.source)
-    proc = subprocess.run(
-        [find_compiler(), *STRICT_FLAGS, *opt, "-c", f"{code.prefix}.c"],
-        cwd=tmp_path, capture_output=True, text=True, check=False,
-    )  # fmt: skip
-    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
-    includes = [ln for ln in code.source.splitlines() if ln.startswith("#include")]
-    assert includes == ["#include <math.h>", f'#include "{code.prefix}.h"']
-    assert "malloc" not in code.source

@@ -83,6 +83,26 @@ class GeneratedC:
         return f"nlqr_{self.name}"
 
 
+def _solver_fields(prefix: str, n: int, m: int, what: str) -> list[tuple[str, int, str]]:
+    """The fields of one instance of the CARE solver (``care.c.in``): its matrices, its
+    solution and R's factors, for ``m`` inputs, named ``prefix + name``."""
+    fields = [
+        ("a", n * n, "A"),
+        ("b", n * m, "B"),
+        ("q", n * n, "Q"),
+        ("nm", n * m, "N"),
+        ("r", m * m, "R"),
+        ("p", n * n, "P, then the warm start's guess"),
+        ("k", m * n, "K = R^-1 (B'P + N')"),
+        ("rinv", m * m, "R^-1"),
+        ("lr", m * m, "Cholesky factor of R"),
+        ("brinv", n * m, "B R^-1"),
+        ("rinv_nt", m * n, "R^-1 N'"),
+        ("btp", m * n, "B'P + N'"),
+    ]
+    return [(prefix + name, size, f"{what}: {doc}") for name, size, doc in fields]
+
+
 def _layout(
     n: int, m: int, np_alloc: int, nc_alloc: int, p: int = 0
 ) -> tuple[list[str], int, dict[str, int]]:
@@ -94,22 +114,11 @@ def _layout(
     doubles = [
         ("pp", np_alloc, "plant parameters (init sets the model's values)"),
         ("cp", nc_alloc, "cost parameters (init sets the model's values)"),
-        ("p", nn, "P of the last sample, then the warm start's guess"),
         ("p_old", nn, "P one sample back"),
         ("p_older", nn, "P two samples back"),
         ("k_last", m * n, "the last good gain K"),
-        ("a", nn, "A(x)"),
-        ("b", n * m, "B(x)"),
-        ("q", nn, "Q(x)"),
-        ("nm", n * m, "N(x)"),
-        ("r", m * m, "R(x)"),
+        *_solver_fields("", n, m, "the SDRE's CARE at x"),
         ("acl", nn, "A - BK"),
-        ("k", m * n, "K of this sample"),
-        ("rinv", m * m, "R^-1"),
-        ("lr", m * m, "Cholesky factor of R"),
-        ("brinv", n * m, "B R^-1"),
-        ("rinv_nt", m * n, "R^-1 N'"),
-        ("btp", m * n, "B'P + N'"),
         ("z", 4 * nn, "the sign iterate (2n, 2n)"),
         ("zinv", 4 * nn, "its inverse"),
         ("lu", 4 * nn, "its LU factors"),
@@ -126,22 +135,11 @@ def _layout(
         ("kvec", nk, "its right-hand side"),
         ("dscale", n, "symplectic balancing D"),
     ]
-    if p:
+    if p:  # the dual CARE: A = A_z' = (T^-1 A(x^) T)', B = C_z' = (C T)', Q = W_z, N = 0, R = V
         doubles += [
             ("xhat", n, "the filter's estimate x^ (init and reset set the design's)"),
             ("gain", n * p, "the filter's gain L (n, p)"),
-            ("d_a", nn, "the dual CARE's A_z' = (T^-1 A(x^) T)'"),
-            ("d_b", n * p, "its B = C_z' = (C T)'"),
-            ("d_q", nn, "its Q = W_z"),
-            ("d_nm", n * p, "its N = 0"),
-            ("d_r", p * p, "its R = V"),
-            ("d_p", nn, "its solution, the warm start's guess"),
-            ("d_k", p * n, "its gain V^-1 C_z P"),
-            ("d_rinv", p * p, "V^-1"),
-            ("d_lr", p * p, "Cholesky factor of V"),
-            ("d_brinv", n * p, "C_z' V^-1"),
-            ("d_rinv_nt", p * n, "V^-1 N' = 0"),
-            ("d_btp", p * n, "C_z P"),
+            *_solver_fields("d_", n, p, "the filter's dual CARE"),
             ("chord", nk * nk, "the chord steps' Lyapunov operator, LU factors"),
             ("oa", nn, "A at a filter stage"),
             ("ob", n * m, "B at a filter stage"),
