@@ -106,6 +106,7 @@ def test_bench_json_keys(tmp_path, capsys):
         "preview_step_us_p50",
         "midpoint_step_us_p50",
         "midpoint_preview_step_us_p50",
+        "trapezoid_step_us_p50",
         "nmpc_step_ms_p50",
         "nmpc_over_sdre_preview_step",
         "observer_control_step_us_p50",

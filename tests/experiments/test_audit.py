@@ -110,7 +110,11 @@ def test_regulation_rows(study: AuditStudy) -> None:
     assert (reg["ratio"] >= 1.0 - 1e-9).all(), reg
     assert (reg["ratio_sampled"] >= 1.0 - 1e-9).all(), reg  # no controller beats the optimum
     assert (reg["ratio_midpoint"] >= 1.0 - 1e-9).all(), reg
+    assert (reg["ratio_trapezoid"] >= 1.0 - 1e-9).all(), reg
     assert (reg["check_rel_diff"] <= 1e-8).all(), reg
+    # issue 12's target for the sampled-data design, CW at a 1 kHz hold: within 1.06x
+    cw = reg[(reg["cost"] == "cw") & (reg["rate_hz"] == 1000)]
+    assert len(cw) and (cw["ratio_trapezoid"] <= 1.06).all(), cw
 
 
 def test_write_audit(study: AuditStudy, tmp_path: Path) -> None:

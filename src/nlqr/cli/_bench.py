@@ -121,7 +121,8 @@ def bench_command(
         f"with it and {out['preview_s'] * 1e3:.0f} ms of road preview: "
         f"{out['preview_step_us_p50']:.1f} us; re-frozen at the midpoint "
         f"(design='sampled-midpoint'): {out['midpoint_step_us_p50']:.1f} us, with the "
-        f"preview {out['midpoint_preview_step_us_p50']:.1f} us"
+        f"preview {out['midpoint_preview_step_us_p50']:.1f} us; averaged over the hold "
+        f"(design='sampled-trapezoid'): {out['trapezoid_step_us_p50']:.1f} us"
     )
     echo(
         f"output feedback ({out['observer_scenario']}): control step p50 "

@@ -16,8 +16,9 @@ The scenario is the seed's SDW quarter car at 1 kHz over the 11 cm bump (a = 0.0
 * the first-call time of the compiled loop in this process (compile, or load from
   numba's on-disk cache) on its own;
 * the CW step p50 (best of the timed runs) with the sampled-data design, with it and
-  :data:`PREVIEW_S` of road preview, and the same two re-frozen half a hold ahead
-  (``design="sampled-midpoint"``);
+  :data:`PREVIEW_S` of road preview, the same two re-frozen half a hold ahead
+  (``design="sampled-midpoint"``), and the design of the model averaged over the hold
+  (``design="sampled-trapezoid"``);
 * output feedback: the realistic car (3.5 kN, 1/30 s lag, unilateral tyre) with the
   study's SDW + road holding and the SDRE Kalman-Bucy filter on its three noisy sensors
   (``nlqr suspension``'s ``feedback = observer``), over the same bump: in the same
@@ -182,7 +183,7 @@ def _wall(fn: Callable[[], object], repeats: int, progress: Callable[[str], None
 def bench_stages(settings: BenchSettings) -> int:
     """How many times :func:`run_bench` calls its ``progress`` callback."""
     loops = 3 * settings.python_repeats if settings.python_loops else 0
-    return 2 + 8 * settings.repeats + loops + int(settings.nmpc)
+    return 2 + 9 * settings.repeats + loops + int(settings.nmpc)
 
 
 def _observer_figures(
@@ -293,6 +294,7 @@ def run_bench(
         ("preview", {"design": "sampled", "preview": PREVIEW_S}),
         ("midpoint", {"design": "sampled-midpoint"}),
         ("midpoint_preview", {"design": "sampled-midpoint", "preview": PREVIEW_S}),
+        ("trapezoid", {"design": "sampled-trapezoid"}),
     ):
         step_runs = []
         for _ in range(s.repeats):

@@ -122,8 +122,9 @@ class LoopSettings(NamedTuple):
     ``warm`` (warm start of the continuous design), ``timed`` (record step times),
     ``sampled`` (the sampled-data design: Van Loan and the DARE for the hold of
     ``substeps * h`` s, instead of the CARE), ``midpoint`` (with ``sampled``: re-freeze the
-    model half a hold ahead, :func:`_refreeze_midpoint`), ``preview`` (the road
-    feed-forward is on),
+    model half a hold ahead, :func:`_refreeze_midpoint`), ``trapezoid`` (with ``sampled``:
+    the model averaged over the hold's two ends, :func:`_hold_average`), ``preview`` (the
+    road feed-forward is on),
     ``preview_steps`` (samples of road preview; 0: the current road, held), and the
     solver's ``tol``, ``max_iter`` and ``res_tol``."""
 
@@ -134,6 +135,7 @@ class LoopSettings(NamedTuple):
     timed: bool
     sampled: bool
     midpoint: bool
+    trapezoid: bool
     preview: bool
     preview_steps: int
     tol: float
@@ -166,9 +168,14 @@ class LoopBuffers(NamedTuple):
     dws: Any  # the sampled-data design's DareWorkspace
     e: np.ndarray  # (n, q) E(x)
     pws: Any  # the preview's PreviewWorkspace
-    xm: np.ndarray  # (n,) the state predicted half a hold ahead
+    xm: np.ndarray  # (n,) the state predicted half a hold (midpoint) or a hold ahead
     wm: np.ndarray  # (q,) the disturbance of that prediction
     u0: np.ndarray  # (m,) the control of that prediction
+    a0: np.ndarray  # (n, n) A(x), B(x), Q(x), N(x), R(x) at the sample's own state,
+    b0: np.ndarray  # (n, m)   kept for the hold average (trapezoid)
+    q0: np.ndarray  # (n, n)
+    nm0: np.ndarray  # (n, m)
+    r0: np.ndarray  # (m, m)
 
 
 class LoopOutput(NamedTuple):
@@ -275,7 +282,8 @@ def make_buffers(n: int, m: int, q: int) -> LoopBuffers:
         z((n, n)), z((n, m)), z((n, n)), z((n, m)), z((m, m)), z((n, n)), z((n, n)),
         z((n, n)), z((n, n)), z((m, n)), z((m, n)), z(m), z(n), z(n), z(n), z(n), z(n),
         z(2, dtype=np.int64), _sign.make_workspace(n, m), _dare.make_dare_workspace(n, m),
-        z((n, q)), make_preview_workspace(n, m, q), z(n), z(q), z(m),
+        z((n, q)), make_preview_workspace(n, m, q), z(n), z(q), z(m), z((n, n)), z((n, m)),
+        z((n, n)), z((n, m)), z((m, m)),
     )  # fmt: skip
 
 
@@ -348,6 +356,10 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
             warm = settings.warm and streak >= 1
             if warm:
                 extrapolate_guess(buf.p, buf.p_old, buf.p_older, streak)
+            averaged = False  # the trapezoid: the hold predicted with the last good gain
+            if settings.trapezoid and have_last:
+                averaged = _hold_average(kern, problem, settings, buf, xc, s, s * sub * h,
+                                         buf.k_last)  # fmt: skip
             if settings.sampled:
                 status, detail, it, res, used = sdre_solve_sampled(
                     buf.a, buf.b, buf.q, buf.nm, buf.r, sub * h, settings.tol,
@@ -363,6 +375,12 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
             out.warm[s] = used
             if status == _sign.OK and settings.midpoint:
                 status, it, res = _refreeze_midpoint(
+                    kern, problem, settings, buf, xc, s, s * sub * h, it, res
+                )
+            if status == _sign.OK and settings.trapezoid and not averaged:
+                # no gain to predict with yet (the first sample, or the last prediction
+                # failed): predict with this sample's, and solve again
+                status, it, res = _refreeze_trapezoid(
                     kern, problem, settings, buf, xc, s, s * sub * h, it, res
                 )
             if status == _sign.OK:
@@ -411,7 +429,7 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
             # controller used (A(xh) is in buf.a), then the filter over the sample
             # with the readings taken at the plant's RK4 stages
             t_obs = monotonic(ob.tb) if settings.timed else 0.0
-            if settings.midpoint:  # the re-solve left A(x predicted) in buf.a
+            if settings.midpoint or settings.trapezoid:  # buf.a holds another state's A
                 call_sdc(kern, xc, pp, buf.a, buf.b)
             if obs.mode == OBS_SDRE:
                 out.obs_fallback[s] = not _observer_gain(obs, ob, buf.a, settings)
@@ -423,19 +441,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Re-solve the sampled-data design with the model frozen half a hold ahead.
-
-    The state half a hold ahead is predicted by one RK4 step of the plant's own right-hand
-    side, with this sample's first control u0 = -K x and the disturbance the controller
-    knows: the previewed one at this sample, or zero. The model and weights are frozen
-    there, and the DARE is re-solved, warm-started from the first solution. The
-    resulting gain is applied to the measured state, so the design sees the model the
-    hold actually spends its time in; on the quarter car's cubic damper that matters
-    when the strut velocity changes within 1 ms. Returns ``(status, iterations, residual)``
-    of the two solves together; a failed re-solve is a failed sample. ``x`` is the state
-    the controller sees (the observer's estimate, where there is one).
-    """
+def _predict(kern, problem, settings, buf, x, s, t, k, span):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The state ``span`` s ahead of ``x`` into ``buf.xm``, by one RK4 step of the
+    plant's own right-hand side with the control u0 = -k x held and the disturbance the
+    controller knows (the previewed one at sample ``s``, or zero). Returns whether it is
+    finite."""
     n = x.shape[0]
     m = buf.u.shape[0]
     xm, wm, u0 = buf.xm, buf.wm, buf.u0
@@ -446,9 +456,9 @@ def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type:
     for i in range(m):
         acc = 0.0
         for j in range(n):
-            acc -= buf.k[i, j] * x[j]
+            acc -= k[i, j] * x[j]
         u0[i] = acc
-    h = 0.5 * settings.substeps * settings.h
+    h = span
     call_rhs(kern, t, x, u0, wm, pp, k1)
     for i in range(n):
         xs[i] = x[i] + 0.5 * h * k1[i]
@@ -463,9 +473,85 @@ def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type:
     for i in range(n):
         xm[i] = x[i] + h / 6.0 * (k1[i] + k2[i])
         if not np.isfinite(xm[i]):
-            return _sign.NOT_CONVERGED, it, res
-    call_sdc(kern, xm, pp, buf.a, buf.b)
-    if call_weights(kern, xm, pp, problem.cp, buf.a, buf.b, buf.q, buf.nm, buf.r) != 0:
+            return False
+    return True
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Re-solve the sampled-data design with the model frozen half a hold ahead.
+
+    The state half a hold ahead is predicted (:func:`_predict`) with this sample's first
+    control u0 = -K x. The model and weights are frozen there, and the DARE is re-solved,
+    warm-started from the first solution. The resulting gain is applied to the measured
+    state, so the design sees the model the hold actually spends its time in; on the
+    quarter car's cubic damper that matters when the strut velocity changes within 1 ms.
+    Returns ``(status, iterations, residual)`` of the two solves together; a failed
+    re-solve is a failed sample. ``x`` is the state the controller sees (the observer's
+    estimate, where there is one).
+    """
+    period = settings.substeps * settings.h
+    if not _predict(kern, problem, settings, buf, x, s, t, buf.k, 0.5 * period):
+        return _sign.NOT_CONVERGED, it, res
+    call_sdc(kern, buf.xm, problem.pp, buf.a, buf.b)
+    if call_weights(kern, buf.xm, problem.pp, problem.cp, buf.a, buf.b, buf.q, buf.nm,
+                    buf.r) != 0:  # fmt: skip
+        return _sign.NOT_CONVERGED, it, res
+    status, _, it2, res2, _ = sdre_solve_sampled(
+        buf.a, buf.b, buf.q, buf.nm, buf.r, period, settings.tol, settings.max_iter,
+        settings.res_tol, True, buf.dws, buf.p, buf.k,
+    )  # fmt: skip
+    return status, it + it2, res2
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _hold_average(kern, problem, settings, buf, x, s, t, k):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The trapezoid design's model: A, B, Q, N, R averaged over the hold's two ends.
+
+    ``buf.a`` ... ``buf.r`` hold the model at ``x`` (the sample's state); the state one
+    hold ahead is predicted (:func:`_predict`) with u0 = -k x, and the model there is
+    averaged with it, (M(x) + M(x ahead)) / 2, into ``buf.a`` ... ``buf.r``: the
+    trapezoid rule for the model the hold passes through, where the midpoint design
+    takes the midpoint rule. On the quarter car's cubic damper the midpoint rule
+    misses the optimum by 7.9 % from the hardest state of the 11 cm bump, the trapezoid
+    by 1.6 % (docs/theory.md). Returns False, with the model at ``x`` left in place,
+    when the prediction is not finite or a weight there is faulty.
+    """
+    period = settings.substeps * settings.h
+    if not _predict(kern, problem, settings, buf, x, s, t, k, period):
+        return False
+    buf.a0[:, :] = buf.a
+    buf.b0[:, :] = buf.b
+    buf.q0[:, :] = buf.q
+    buf.nm0[:, :] = buf.nm
+    buf.r0[:, :] = buf.r
+    call_sdc(kern, buf.xm, problem.pp, buf.a, buf.b)
+    code = call_weights(kern, buf.xm, problem.pp, problem.cp, buf.a, buf.b, buf.q, buf.nm,
+                        buf.r)  # fmt: skip
+    ok = code == 0
+    _average_into(buf.a, buf.a0, ok)
+    _average_into(buf.b, buf.b0, ok)
+    _average_into(buf.q, buf.q0, ok)
+    _average_into(buf.nm, buf.nm0, ok)
+    _average_into(buf.r, buf.r0, ok)
+    return ok
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _average_into(out, own, ok):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``out`` <- (own + out) / 2 when ``ok``, else ``own``."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.5 * (own[i, j] + out[i, j]) if ok else own[i, j]
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _refreeze_trapezoid(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The trapezoid design where no earlier gain predicts the hold: average the model
+    over the hold predicted with this sample's gain (:func:`_hold_average`; the model at
+    ``x`` is in ``buf.a`` ... ``buf.r``) and re-solve, warm-started from the first
+    solution. Returns ``(status, iterations, residual)`` of the two solves together."""
+    if not _hold_average(kern, problem, settings, buf, x, s, t, buf.k):
         return _sign.NOT_CONVERGED, it, res
     status, _, it2, res2, _ = sdre_solve_sampled(
         buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,

@@ -24,7 +24,9 @@ from ._result import SimulationResult
 __all__ = ["simulate", "simulate_compiled"]
 
 OnFallback = Literal["warn", "raise", "ignore"]
-Design = Literal["continuous", "sampled", "sampled-midpoint"]
+Design = Literal["continuous", "sampled", "sampled-midpoint", "sampled-trapezoid"]
+DESIGNS: tuple[Design, ...] = ("continuous", "sampled", "sampled-midpoint", "sampled-trapezoid")
+"""The designs :func:`simulate_compiled` offers."""
 Disturbance = Road | Callable[[np.ndarray], Any] | None
 Cost = QuadraticCost | KernelCost
 
@@ -396,7 +398,7 @@ def simulate_compiled(
         As for :func:`simulate`.
     controller : {"sdre", "passive"}
         SDRE control with the cost's weights, or u = 0 (still scored with them).
-    design : {"continuous", "sampled", "sampled-midpoint"}
+    design : {"continuous", "sampled", "sampled-midpoint", "sampled-trapezoid"}
         ``"continuous"`` (the seed's): the CARE of the frozen model at each sample.
         ``"sampled"``: the exact sampled-data design for the zero-order hold the loop
         applies: the frozen model and weights discretized over one period (Van Loan)
@@ -407,6 +409,12 @@ def simulate_compiled(
         first solve's control; warm-started from it), and that gain applied: about
         twice the step time, for plants whose A(x) changes within a hold (the quarter
         car's cubic damper on the 11 cm bump).
+        ``"sampled-trapezoid"``: the sampled-data design of the model averaged over the
+        hold's two ends, (A(x) + A(x+)) / 2 and likewise B, Q, N and R, where x+ is the
+        state predicted one hold ahead (one RK4 step) with the last good gain: one solve
+        a sample (two at the first, which has no gain to predict with yet). On the
+        quarter car's regulation problems it comes closer to the optimum than the
+        midpoint design (1.004-1.023x against 1.004-1.079x, docs/theory.md).
     preview : float or None
         Road preview, s (default None: the controller does not know the road). The
         SDRE gain is joined by the LQ feed-forward of the disturbance over the next
@@ -460,10 +468,8 @@ def simulate_compiled(
     _check_on_fallback(on_fallback)
     if controller not in ("sdre", "passive"):
         raise InputError(f"controller: expected 'sdre' or 'passive', found {controller!r}")
-    if design not in ("continuous", "sampled", "sampled-midpoint"):
-        raise InputError(
-            f"design: expected 'continuous', 'sampled' or 'sampled-midpoint', found {design!r}"
-        )
+    if design not in DESIGNS:
+        raise InputError(f"design: expected one of {', '.join(DESIGNS)}, found {design!r}")
     kp = plant.kernel_plant()
     if kp is None:
         raise InputError(
@@ -494,7 +500,8 @@ def simulate_compiled(
     problem = _loop.LoopProblem(kp.param_values, cost.param_values, x, w_half, w_preview)
     settings = _loop.LoopSettings(
         h, substeps, controller == "sdre", bool(warm_start), bool(timed),
-        design != "continuous", design == "sampled-midpoint", preview is not None,
+        design != "continuous", design == "sampled-midpoint", design == "sampled-trapezoid",
+        preview is not None,
         preview_steps, DEFAULT_TOL, 100, DEFAULT_RESIDUAL_TOL,
     )  # fmt: skip
     stop, sample, detail = _loop.loop_for(kp, cost)(problem, settings, buf, out, obs, obuf)

@@ -200,10 +200,12 @@ def regulation_table(config: AuditConfig, tick: OnTask) -> pd.DataFrame:
     -------
     pandas.DataFrame
         Columns ``a, t0, cost, rate_hz, J_sdre, J_opt, ratio, J_sampled, ratio_sampled,
-        J_midpoint, ratio_midpoint, check_rel_diff, terminal_cost, status, seconds``;
-        ``ratio`` is the seed's continuous design, ``ratio_sampled`` the sampled-data
-        design (``design="sampled"``), ``ratio_midpoint`` the sampled-data design
-        re-frozen half a hold ahead (``design="sampled-midpoint"``); ``check_rel_diff``
+        J_midpoint, ratio_midpoint, J_trapezoid, ratio_trapezoid, check_rel_diff,
+        terminal_cost, status, seconds``; ``ratio`` is the seed's continuous design,
+        ``ratio_sampled`` the sampled-data design (``design="sampled"``),
+        ``ratio_midpoint`` the sampled-data design re-frozen half a hold ahead
+        (``design="sampled-midpoint"``), ``ratio_trapezoid`` the sampled-data design of
+        the model averaged over the hold (``design="sampled-trapezoid"``); ``check_rel_diff``
         compares the CasADi objective of the SDRE force sequence with nlqr's J.
     """
     rk4_rate = config.control_rate * config.substeps
@@ -249,11 +251,14 @@ def _regulate(
         substeps=sub, x0=x0, controller="sdre", design="sampled",
     )  # fmt: skip
     J_sampled = sampled.J + (0.0 if P is None else float(sampled.x[-1] @ P @ sampled.x[-1]))
-    mid = simulate_compiled(
-        config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
-        substeps=sub, x0=x0, controller="sdre", design="sampled-midpoint",
-    )  # fmt: skip
-    J_mid = mid.J + (0.0 if P is None else float(mid.x[-1] @ P @ mid.x[-1]))
+    J_design = {}
+    for design in ("sampled-midpoint", "sampled-trapezoid"):
+        run = simulate_compiled(
+            config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
+            substeps=sub, x0=x0, controller="sdre", design=design,
+        )  # fmt: skip
+        J_design[design] = run.J + (0.0 if P is None else float(run.x[-1] @ P @ run.x[-1]))
+    J_mid, J_trap = J_design["sampled-midpoint"], J_design["sampled-trapezoid"]
     grid = HoldGrid(rate, sub, n_int)
     step = interval_function(model, grid)
     w = stage_samples(None, grid, 1)
@@ -276,6 +281,8 @@ def _regulate(
         "ratio_sampled": J_sampled / sol.J,
         "J_midpoint": J_mid,
         "ratio_midpoint": J_mid / sol.J,
+        "J_trapezoid": J_trap,
+        "ratio_trapezoid": J_trap / sol.J,
         "check_rel_diff": abs(J_cas / res.J - 1.0),
         "terminal_cost": "x'Px (CARE at 0)" if P is not None else "none",
         "status": sol.status,

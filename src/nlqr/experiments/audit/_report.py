@@ -214,7 +214,9 @@ def _summary(study: AuditStudy) -> list[str]:
                 f"hold rate with the seed's continuous design, {_range(grp['ratio_sampled'])} "
                 'with the sampled-data design (`design="sampled"`), '
                 f"{_range(grp['ratio_midpoint'])} with it re-frozen half a hold ahead "
-                '(`design="sampled-midpoint"`).'
+                '(`design="sampled-midpoint"`), '
+                f"{_range(grp['ratio_trapezoid'])} with the model averaged over the hold "
+                '(`design="sampled-trapezoid"`).'
             )
     con = study.constrained
     if con is not None and len(con):
@@ -292,7 +294,9 @@ def report_text(study: AuditStudy, figures: list[str]) -> str:
             "From the state of each cost's SDRE closed loop at t0 on each bump, then with "
             "no road: the SDRE controller (`ratio`: the seed's continuous design; "
             "`ratio_sampled`: the sampled-data design; `ratio_midpoint`: the sampled-data "
-            "design re-frozen at the state predicted half a hold ahead) against the "
+            "design re-frozen at the state predicted half a hold ahead; `ratio_trapezoid`: "
+            "the sampled-data design of the model averaged over the hold's two ends) "
+            "against the "
             "optimum at the same hold "
             "rate, RK4 at the same step, "
             f"over {study.config.regulation_duration:g} s plus the terminal cost x'Px of "
