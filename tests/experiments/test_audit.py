@@ -66,7 +66,9 @@ def test_preview_rows(study: AuditStudy) -> None:
     """Every (cost, design, preview) run, none below the optimum with or without the tail."""
     pv = study.preview
     cfg = study.config
-    assert pv is not None and len(pv) == len(cfg.costs) * 3 * len(cfg.preview_times)
+    designs = ("continuous", "sampled", "sampled-midpoint", "sampled-trapezoid")
+    assert pv is not None and set(pv["design"]) == set(designs)
+    assert len(pv) == len(cfg.costs) * len(designs) * len(cfg.preview_times)
     assert (pv["ratio"] >= 1.0 - 1e-9).all() and (pv["ratio_inf"] >= 1.0 - 1e-9).all(), pv
     # the -preview controller of the optimality table is the table's sampled run at
     # config.preview when that length is in the table

@@ -187,7 +187,9 @@ def plot_preview_figure(study: AuditStudy, out_dir: Path) -> Path | None:
     ax_j, ax_r = fig.subplots(1, 2)
     colors = {"cw": "tab:blue", "sdw": "tab:red"}
     for (cost, design), grp in pv.groupby(["cost", "design"], sort=True):
-        line = {"sampled": "-", "sampled-midpoint": "--"}.get(design, ":")
+        line = {"sampled": "-", "sampled-midpoint": "--", "sampled-trapezoid": "-."}.get(
+            design, ":"
+        )
         style = {"color": colors.get(cost, "0.3"), "marker": "o", "markersize": 3,
                  "linestyle": line}  # fmt: skip
         label = f"{cost.upper()}, {design} design"

@@ -15,6 +15,7 @@ from ...model._casadi import CasadiModel, casadi_model
 from ...riccati import solve_care
 from ...roads import Bump
 from ...simulation import SimulationResult, simulate_compiled
+from ...simulation._simulate import DESIGNS, Design
 from ._config import AuditConfig, make_cost
 from ._nmpc import NMPC_VARIANTS, run_nmpc
 from ._ocp import (
@@ -29,8 +30,8 @@ from ._ocp import (
 if TYPE_CHECKING:
     from ._study import OptimalTrajectory
 
-__all__ = ["ConstrainedResult", "SampledTrajectory", "constrained_table", "nmpc_table",
-           "origin_P", "preview_table", "regulation_table"]  # fmt: skip
+__all__ = ["PREVIEW_DESIGNS", "ConstrainedResult", "SampledTrajectory", "constrained_table",
+           "nmpc_table", "origin_P", "preview_table", "regulation_table"]  # fmt: skip
 
 OnTask = Callable[[str], None]
 
@@ -123,13 +124,17 @@ def constrained_table(
     return ConstrainedResult(pd.DataFrame(rows), trajectories)
 
 
+PREVIEW_DESIGNS: tuple[Design, ...] = DESIGNS
+"""The designs of :func:`preview_table`."""
+
+
 def preview_table(
     config: AuditConfig, *, optimality_rows: list[dict], tick: OnTask
 ) -> pd.DataFrame | None:
     """SDRE with road preview against the optimum, on the largest bump.
 
-    For each cost, design (the seed's continuous one, the sampled-data one, and the
-    sampled-data one re-frozen half a hold ahead) and
+    For each cost, design of :data:`PREVIEW_DESIGNS` (the seed's continuous one, the
+    sampled-data one, it re-frozen half a hold ahead, and it averaged over the hold) and
     preview length of ``config.preview_times``: J / J_opt over the window, J_inf /
     J_opt_inf with the tail x_N'P x_N added to both, and the peaks of body acceleration,
     rattlespace and force. J_opt and J_opt_inf are read from the optimality rows of
@@ -153,7 +158,7 @@ def preview_table(
         J_opt, J_opt_inf = ref[0]["J_opt"], ref[0]["J_opt_inf"]
         cost = make_cost(cost_name, config)
         P = origin_P(cost)
-        for design in ("continuous", "sampled", "sampled-midpoint"):
+        for design in PREVIEW_DESIGNS:
             for t_p in config.preview_times:
                 res = simulate_compiled(
                     config.car, cost, road, t_final=config.duration,

@@ -16,6 +16,7 @@ from ...roads import Bump
 from ...simulation import SimulationResult, simulate, simulate_compiled
 from ._config import AuditConfig, controller_design, make_cost
 from ._extras import (
+    PREVIEW_DESIGNS,
     SampledTrajectory,
     constrained_table,
     nmpc_table,
@@ -128,7 +129,7 @@ def count_tasks(config: AuditConfig) -> int:
     n_bumps, n_costs = len(config.bump_a), len(config.costs)
     scored = sum(_scored_with(c, k) for c in config.controllers for k in config.costs)
     n = n_bumps * (scored + n_costs * (len(config.guesses) + 1))
-    n += len(config.costs) * len(config.preview_times) * 3
+    n += len(config.costs) * len(config.preview_times) * len(PREVIEW_DESIGNS)
     if config.constrained:
         n += 2
     if config.nmpc:
