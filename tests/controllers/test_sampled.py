@@ -66,16 +66,19 @@ def test_sampled_design_attains_the_sampled_optimum(rate):
     assert continuous.J_inf > v_opt * (1 + 1e-6)
 
 
-def test_midpoint_design_equals_the_sampled_design_on_a_linear_plant():
-    """A(x) constant: the model frozen half a hold ahead is the same model, so the
-    re-solve changes nothing and the held-input optimum x0'Pd x0 is still attained."""
+@pytest.mark.parametrize("design", ["sampled-midpoint", "sampled-trapezoid"])
+def test_refrozen_designs_equal_the_sampled_design_on_a_linear_plant(design):
+    """A(x) constant: the model frozen half a hold ahead, or averaged over the hold, is
+    the same model, so the design changes nothing and the held-input optimum x0'Pd x0
+    is still attained."""
     plant, cost = _oscillator()
     x0 = np.array([1.0, -0.5])
     kw = {"t_final": 8.0, "x0": x0, "control_rate": 20.0, "substeps": 100}
-    mid = simulate_compiled(plant, cost, design="sampled-midpoint", **kw)
+    refrozen = simulate_compiled(plant, cost, design=design, **kw)
     sampled = simulate_compiled(plant, cost, design="sampled", **kw)
-    assert np.max(np.abs(mid.u - sampled.u)) <= 1e-10 * np.max(np.abs(sampled.u))
-    assert mid.J_inf == pytest.approx(_sampled_optimum(plant, cost, x0, 1.0 / 20.0), rel=1e-8)
+    assert np.max(np.abs(refrozen.u - sampled.u)) <= 1e-10 * np.max(np.abs(sampled.u))
+    v_opt = _sampled_optimum(plant, cost, x0, 1.0 / 20.0)
+    assert refrozen.J_inf == pytest.approx(v_opt, rel=1e-8)
 
 
 def test_midpoint_design_changes_the_gain_where_the_model_changes_within_a_hold():
@@ -91,17 +94,6 @@ def test_midpoint_design_changes_the_gain_where_the_model_changes_within_a_hold(
     assert mid.fallbacks == sampled.fallbacks == 0
     assert abs(mid.u[0, 0] - sampled.u[0, 0]) > 1e-3 * abs(sampled.u[0, 0])
     assert mid.J_inf < sampled.J_inf
-
-
-def test_trapezoid_design_equals_the_sampled_design_on_a_linear_plant():
-    """A(x) constant: the model averaged over the hold is the same model."""
-    plant, cost = _oscillator()
-    x0 = np.array([1.0, -0.5])
-    kw = {"t_final": 8.0, "x0": x0, "control_rate": 20.0, "substeps": 100}
-    trap = simulate_compiled(plant, cost, design="sampled-trapezoid", **kw)
-    sampled = simulate_compiled(plant, cost, design="sampled", **kw)
-    assert np.max(np.abs(trap.u - sampled.u)) <= 1e-10 * np.max(np.abs(sampled.u))
-    assert trap.J_inf == pytest.approx(_sampled_optimum(plant, cost, x0, 1.0 / 20.0), rel=1e-8)
 
 
 def _rk4(rhs, pp, x, u, h, w):
