@@ -42,7 +42,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 import nlqr  # noqa: E402
-from nlqr.codegen import find_compiler, generate_c, write_c  # noqa: E402
+from nlqr.codegen import find_compiler, generate_c, rk4_readings, write_c  # noqa: E402
 from nlqr.codegen._build import STRICT_FLAGS  # noqa: E402
 from nlqr.codegen._target import cortex_m7_report, find_arm_compiler  # noqa: E402
 from nlqr.experiments._bench import machine_description  # noqa: E402
@@ -129,20 +129,12 @@ def _stage_readings(car, road, observer, res, t_final: float, rate: float, subst
     kp = car.kernel_plant()
     _, samples, _, h, wh = _grid(kp, road, t_final, rate, substeps, None)
     noise = observer.records(kp, samples, rate, substeps)[0].noise
-    rhs, pp, n = kp.functions.rhs, kp.param_values, car.n_states
-    ma, mx = observer.ma, observer.mx
-    y = np.zeros((samples, 4 * substeps, ma.shape[0]))
-    k = np.zeros((4, n))
+    y = np.zeros((samples, 4 * substeps, observer.p))
     for j in range(samples * substeps):
         s, jj = divmod(j, substeps)
-        x, u, t = res.x[j], res.u[j], j * h
-        xs = x
-        for r, (dt, frac, w) in enumerate(((0.0, 0.0, 0), (0.5, 0.5, 1), (0.5, 0.5, 1),
-                                           (1.0, 1.0, 2))):  # fmt: skip
-            if r:
-                xs = x + frac * h * k[r - 1]
-            rhs(t + dt * h, xs, u, wh[2 * j + w], pp, k[r])
-            y[s, 4 * jj + r] = ma @ k[r] + mx @ xs + noise[s]
+        _, y[s, 4 * jj : 4 * jj + 4] = rk4_readings(
+            kp, observer, res.x[j], res.u[j], j * h, h, wh[2 * j : 2 * j + 3], noise[s]
+        )
     return y
 
 

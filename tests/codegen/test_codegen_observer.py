@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c
+from nlqr.codegen import CStep, compile_shared, find_compiler, generate_c, rk4_readings
 from nlqr.exceptions import InputError
 from nlqr.experiments.suspension import output_feedback_design
 from nlqr.roads import Bump
@@ -47,29 +47,17 @@ def _c_loop(car, road, observer, step):
     kp = car.kernel_plant()
     x, samples, _, h, wh = _grid(kp, road, T_FINAL, RATE, SUBSTEPS, None)
     noise = observer.records(kp, samples, RATE, SUBSTEPS)[0].noise
-    rhs, pp = kp.functions.rhs, kp.param_values
-    ma, mx = observer.ma, observer.mx
-    n = x.size
     us, xhats, diags, obs_diags = [], [step.xhat.copy()], [], []
     for s in range(samples):
         u, diag = step(step.xhat)
         us.append(u)
         diags.append(diag)
-        y = np.zeros((4 * SUBSTEPS, ma.shape[0]))
+        y = np.zeros((4 * SUBSTEPS, observer.p))
         for jj in range(SUBSTEPS):
             j = s * SUBSTEPS + jj
-            t = j * h
-            stages = [(t, 0.0, 2 * j), (t + 0.5 * h, 0.5, 2 * j + 1),
-                      (t + 0.5 * h, 0.5, 2 * j + 1), (t + h, 1.0, 2 * j + 2)]  # fmt: skip
-            ks, xs = [], x
-            for r, (ts, frac, w) in enumerate(stages):
-                if r:
-                    xs = x + frac * h * ks[-1]
-                k = np.zeros(n)
-                rhs(ts, xs, u, wh[w], pp, k)
-                ks.append(k)
-                y[4 * jj + r] = ma @ k + mx @ xs + noise[s]
-            x = x + (h / 6.0) * (ks[0] + 2.0 * ks[1] + 2.0 * ks[2] + ks[3])
+            x, y[4 * jj : 4 * jj + 4] = rk4_readings(
+                kp, observer, x, u, j * h, h, wh[2 * j : 2 * j + 3], noise[s]
+            )
         obs_diags.append(step.observe(u, y))
         xhats.append(step.xhat.copy())
     return np.array(us), np.array(xhats), diags, obs_diags

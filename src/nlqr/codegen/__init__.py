@@ -1,6 +1,6 @@
 """Generated C: one model's SDRE step as dependency-free C99 (``nlqr codegen``)."""
 
-from ._build import CStep, compile_shared, find_compiler
+from ._build import CStep, compile_shared, find_compiler, rk4_readings
 from ._generate import MAX_ITER, GeneratedC, generate_c, write_c
 
 __all__ = [
@@ -10,5 +10,6 @@ __all__ = [
     "compile_shared",
     "find_compiler",
     "generate_c",
+    "rk4_readings",
     "write_c",
 ]

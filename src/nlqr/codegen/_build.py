@@ -17,9 +17,11 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InputError
+from ..model import KernelPlant
+from ..simulation import Observer
 from ._generate import GeneratedC, write_c
 
-__all__ = ["STRICT_FLAGS", "CStep", "compile_shared", "find_compiler"]
+__all__ = ["STRICT_FLAGS", "CStep", "compile_shared", "find_compiler", "rk4_readings"]
 
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
 """The warning flags the generated code is held to."""
@@ -176,3 +178,51 @@ class CStep:
         self._x[:] = np.asarray(x, dtype=np.float64)
         status = self._step(self._sp, self._xp, self._up, ctypes.byref(self._diag))
         return self._u.copy(), self._diagnostics(status)
+
+
+def rk4_readings(
+    plant: KernelPlant,
+    observer: Observer,
+    x: np.ndarray,
+    u: np.ndarray,
+    t: float,
+    h: float,
+    w: np.ndarray,
+    noise: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One RK4 step of the plant as the compiled loop takes it, and what the observer's
+    sensors read at its stages: the input of ``nlqr_<name>_observe``.
+
+    Parameters
+    ----------
+    plant : KernelPlant
+    observer : Observer
+        Its sensor rows ``ma`` and ``mx``.
+    x : ndarray (n,)
+        The state at ``t`` (s).
+    u : ndarray (m,)
+        The held input.
+    h : float
+        The step, s.
+    w : ndarray (3, q)
+        The disturbance at t, t + h/2 and t + h.
+    noise : ndarray (p,)
+        The sensors' noise and bias over the step.
+
+    Returns
+    -------
+    x_next : ndarray (n,)
+    y : ndarray (4, p)
+        y = M_a x' + M_x x + noise at the four stages (t, x), (t + h/2, x + h k1 / 2),
+        (t + h/2, x + h k2 / 2), (t + h, x + h k3).
+    """
+    rhs, pp = plant.functions.rhs, plant.param_values
+    k = np.zeros((4, x.size))
+    y = np.zeros((4, observer.p))
+    xs = x
+    for r, (frac, row) in enumerate(((0.0, 0), (0.5, 1), (0.5, 1), (1.0, 2))):
+        if r:
+            xs = x + frac * h * k[r - 1]
+        rhs(t + frac * h, xs, u, w[row], pp, k[r])
+        y[r] = observer.ma @ k[r] + observer.mx @ xs + noise
+    return x + (h / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]), y

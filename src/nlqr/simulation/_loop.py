@@ -497,11 +497,7 @@ def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type:
     if call_weights(kern, buf.xm, problem.pp, problem.cp, buf.a, buf.b, buf.q, buf.nm,
                     buf.r) != 0:  # fmt: skip
         return _sign.NOT_CONVERGED, it, res
-    status, _, it2, res2, _ = sdre_solve_sampled(
-        buf.a, buf.b, buf.q, buf.nm, buf.r, period, settings.tol, settings.max_iter,
-        settings.res_tol, True, buf.dws, buf.p, buf.k,
-    )  # fmt: skip
-    return status, it + it2, res2
+    return _resolve_sampled(settings, buf, it)
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
@@ -553,6 +549,14 @@ def _refreeze_trapezoid(kern, problem, settings, buf, x, s, t, it, res):  # type
     solution. Returns ``(status, iterations, residual)`` of the two solves together."""
     if not _hold_average(kern, problem, settings, buf, x, s, t, buf.k):
         return _sign.NOT_CONVERGED, it, res
+    return _resolve_sampled(settings, buf, it)
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
+def _resolve_sampled(settings, buf, it):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Solve the sampled-data design again for the model now in ``buf.a`` ... ``buf.r``,
+    warm-started from this sample's first solution; ``(status, iterations, residual)``,
+    the iterations of both solves together."""
     status, _, it2, res2, _ = sdre_solve_sampled(
         buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
         settings.max_iter, settings.res_tol, True, buf.dws, buf.p, buf.k,

@@ -15,7 +15,7 @@ from ...model._casadi import CasadiModel, casadi_model
 from ...riccati import solve_care
 from ...roads import Bump
 from ...simulation import SimulationResult, simulate_compiled
-from ...simulation._simulate import DESIGNS, Design
+from ...simulation._simulate import DESIGNS
 from ._config import AuditConfig, make_cost
 from ._nmpc import NMPC_VARIANTS, run_nmpc
 from ._ocp import (
@@ -30,8 +30,8 @@ from ._ocp import (
 if TYPE_CHECKING:
     from ._study import OptimalTrajectory
 
-__all__ = ["PREVIEW_DESIGNS", "ConstrainedResult", "SampledTrajectory", "constrained_table",
-           "nmpc_table", "origin_P", "preview_table", "regulation_table"]  # fmt: skip
+__all__ = ["ConstrainedResult", "SampledTrajectory", "constrained_table", "nmpc_table",
+           "origin_P", "preview_table", "regulation_table", "tail_cost"]  # fmt: skip
 
 OnTask = Callable[[str], None]
 
@@ -124,17 +124,13 @@ def constrained_table(
     return ConstrainedResult(pd.DataFrame(rows), trajectories)
 
 
-PREVIEW_DESIGNS: tuple[Design, ...] = DESIGNS
-"""The designs of :func:`preview_table`."""
-
-
 def preview_table(
     config: AuditConfig, *, optimality_rows: list[dict], tick: OnTask
 ) -> pd.DataFrame | None:
     """SDRE with road preview against the optimum, on the largest bump.
 
-    For each cost, design of :data:`PREVIEW_DESIGNS` (the seed's continuous one, the
-    sampled-data one, it re-frozen half a hold ahead, and it averaged over the hold) and
+    For each cost, design (every one of ``simulate_compiled``: the seed's continuous one,
+    the sampled-data one, it re-frozen half a hold ahead, and it averaged over the hold) and
     preview length of ``config.preview_times``: J / J_opt over the window, J_inf /
     J_opt_inf with the tail x_N'P x_N added to both, and the peaks of body acceleration,
     rattlespace and force. J_opt and J_opt_inf are read from the optimality rows of
@@ -158,14 +154,14 @@ def preview_table(
         J_opt, J_opt_inf = ref[0]["J_opt"], ref[0]["J_opt_inf"]
         cost = make_cost(cost_name, config)
         P = origin_P(cost)
-        for design in PREVIEW_DESIGNS:
+        for design in DESIGNS:
             for t_p in config.preview_times:
                 res = simulate_compiled(
                     config.car, cost, road, t_final=config.duration,
                     control_rate=config.control_rate, substeps=config.substeps,
                     design=design, preview=t_p,
                 )  # fmt: skip
-                J_inf = res.J + (0.0 if P is None else float(res.x[-1] @ P @ res.x[-1]))
+                J_inf = res.J + tail_cost(res, P)
                 o = res.outputs
                 rows.append(
                     {"a": a, "cost": cost_name, "design": design, "preview_s": t_p,
@@ -177,6 +173,11 @@ def preview_table(
                 )  # fmt: skip
                 tick(f"preview a={a:g} {cost_name} {design} {1e3 * t_p:g} ms")
     return pd.DataFrame(rows)
+
+
+def tail_cost(res: SimulationResult, P: np.ndarray | None) -> float:
+    """x_N' P x_N at the end of a run (0 without P)."""
+    return 0.0 if P is None else float(res.x[-1] @ P @ res.x[-1])
 
 
 def origin_P(cost: SymbolicCost) -> np.ndarray | None:
@@ -245,25 +246,22 @@ def _regulate(
 ) -> dict[str, object]:
     """One regulation problem: the SDRE run and the optimum from the same state."""
     n_int = int(round(config.regulation_duration * rate))
-    res = simulate_compiled(
-        config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
-        substeps=sub, x0=x0, controller="sdre",
-    )  # fmt: skip
-    tail = 0.0 if P is None else float(res.x[-1] @ P @ res.x[-1])
-    J_sdre = res.J + tail
-    sampled = simulate_compiled(
-        config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
-        substeps=sub, x0=x0, controller="sdre", design="sampled",
-    )  # fmt: skip
-    J_sampled = sampled.J + (0.0 if P is None else float(sampled.x[-1] @ P @ sampled.x[-1]))
-    J_design = {}
-    for design in ("sampled-midpoint", "sampled-trapezoid"):
-        run = simulate_compiled(
-            config.car, cost, None, t_final=config.regulation_duration, control_rate=rate,
-            substeps=sub, x0=x0, controller="sdre", design=design,
+    runs = {
+        design: simulate_compiled(
+            config.car,
+            cost,
+            None,
+            t_final=config.regulation_duration,
+            control_rate=rate,
+            substeps=sub,
+            x0=x0,
+            controller="sdre",
+            design=design,
         )  # fmt: skip
-        J_design[design] = run.J + (0.0 if P is None else float(run.x[-1] @ P @ run.x[-1]))
-    J_mid, J_trap = J_design["sampled-midpoint"], J_design["sampled-trapezoid"]
+        for design in DESIGNS
+    }
+    J = {design: run.J + tail_cost(run, P) for design, run in runs.items()}
+    res, J_sdre = runs["continuous"], J["continuous"]
     grid = HoldGrid(rate, sub, n_int)
     step = interval_function(model, grid)
     w = stage_samples(None, grid, 1)
@@ -282,12 +280,12 @@ def _regulate(
         "J_sdre": J_sdre,
         "J_opt": sol.J,
         "ratio": J_sdre / sol.J,
-        "J_sampled": J_sampled,
-        "ratio_sampled": J_sampled / sol.J,
-        "J_midpoint": J_mid,
-        "ratio_midpoint": J_mid / sol.J,
-        "J_trapezoid": J_trap,
-        "ratio_trapezoid": J_trap / sol.J,
+        "J_sampled": J["sampled"],
+        "ratio_sampled": J["sampled"] / sol.J,
+        "J_midpoint": J["sampled-midpoint"],
+        "ratio_midpoint": J["sampled-midpoint"] / sol.J,
+        "J_trapezoid": J["sampled-trapezoid"],
+        "ratio_trapezoid": J["sampled-trapezoid"] / sol.J,
         "check_rel_diff": abs(J_cas / res.J - 1.0),
         "terminal_cost": "x'Px (CARE at 0)" if P is not None else "none",
         "status": sol.status,

@@ -14,15 +14,16 @@ from ...model import KernelCost
 from ...model._casadi import casadi_model
 from ...roads import Bump
 from ...simulation import SimulationResult, simulate, simulate_compiled
+from ...simulation._simulate import DESIGNS
 from ._config import AuditConfig, controller_design, make_cost
 from ._extras import (
-    PREVIEW_DESIGNS,
     SampledTrajectory,
     constrained_table,
     nmpc_table,
     origin_P,
     preview_table,
     regulation_table,
+    tail_cost,
 )
 from ._hjb import hjb_table
 from ._ocp import HoldGrid, OcpSolution, interval_function, rollout, solve_min_cost, stage_samples
@@ -129,7 +130,7 @@ def count_tasks(config: AuditConfig) -> int:
     n_bumps, n_costs = len(config.bump_a), len(config.costs)
     scored = sum(_scored_with(c, k) for c in config.controllers for k in config.costs)
     n = n_bumps * (scored + n_costs * (len(config.guesses) + 1))
-    n += len(config.costs) * len(config.preview_times) * len(PREVIEW_DESIGNS)
+    n += len(config.costs) * len(config.preview_times) * len(DESIGNS)
     if config.constrained:
         n += 2
     if config.nmpc:
@@ -180,11 +181,6 @@ def _own_cost(name: str) -> str:
     return "cw" if name == "passive" else name.partition("-")[0]
 
 
-def _tail(res: SimulationResult, P: np.ndarray | None) -> float:
-    """x_N' P x_N at the end of a run (0 without P)."""
-    return 0.0 if P is None else float(res.x[-1] @ P @ res.x[-1])
-
-
 def _guess(name: str, runs: dict[str, SimulationResult], config: AuditConfig) -> np.ndarray:
     grid_n = config.intervals
     if name == "zero":
@@ -214,7 +210,7 @@ def _audit_case(
     tails: dict[str, float] = {}
     for name in (c for c in config.controllers if _scored_with(c, cost_name)):
         res = _score(config, road, name, cost)
-        tails[name] = res.J + _tail(res, P)
+        tails[name] = res.J + tail_cost(res, P)
         J_cas = rollout(step, x0, _held(res, config.substeps, grid.intervals), w).J
         scored[name] = res.J
         cumulative[name] = np.column_stack([res.t, res.cost])
