@@ -29,7 +29,14 @@ from .exceptions import (
 from .version import __version__
 
 if TYPE_CHECKING:
-    from .controllers import Controller, LQRController, Observer, PassiveController, SDREController
+    from .controllers import (
+        ConstraintLayer,
+        Controller,
+        LQRController,
+        Observer,
+        PassiveController,
+        SDREController,
+    )
     from .interop import to_control, to_control_plant
     from .model import (
         FunctionPlant,
@@ -65,6 +72,7 @@ if TYPE_CHECKING:
 
 # public name -> the subpackage that defines it (imported on first use)
 _LAZY: dict[str, str] = {
+    "ConstraintLayer": ".controllers",
     "Controller": ".controllers",
     "LQRController": ".controllers",
     "Observer": ".controllers",
@@ -115,6 +123,7 @@ __all__ = [
     "RATTLESPACE_LIMIT",
     "BatchCareSolution",
     "Bump",
+    "ConstraintLayer",
     "Controller",
     "FunctionPlant",
     "KernelCost",

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from ..exceptions import InputError, RiccatiError
 from ..model import KernelCost, QuadraticCost, SDCPlant
+from ..model.abi import addresses_for, for_run
 from ..riccati import solve_care
 from ..riccati.kernels import (
     DEFAULT_MAX_ITER,
@@ -21,6 +22,8 @@ from ..riccati.kernels import dare as _dare
 from ..riccati.kernels import sign as _sign
 from ._base import Controller
 from ._kernel import empty_history, extrapolate_guess, sdre_solve, sdre_solve_sampled
+from ._limit_kernel import limit_input
+from ._limits import ConstraintLayer, LimitPlan
 from ._observer import Observer
 
 __all__ = ["DESIGNS", "SDREController"]
@@ -100,6 +103,14 @@ class SDREController(Controller):
         CARE kept the last gain in ``diagnostics["observer_fallback"]`` and, timed, the
         observer step's wall time in ``diagnostics["observer_time"]`` (s);
         ``solve_time`` is then the control step alone. Default: full-state feedback.
+    constraints : ConstraintLayer, optional
+        Keep the cost's hard bounds (:attr:`nlqr.SymbolicCost.bounds`) by the
+        constraint layer (:class:`~nlqr.ConstraintLayer`), in both engines: the SDRE
+        input is changed, by as little as it can, where a rollout of the model shows it
+        would cross a bound. The result reports the layer's work
+        (``diagnostics["constraint_blend"]``, :attr:`~nlqr.SimulationResult.infeasible_samples`)
+        and the largest violation of each bound over every RK4 stage
+        (:attr:`~nlqr.SimulationResult.bound_violations`).
 
     Raises
     ------
@@ -115,8 +126,9 @@ class SDREController(Controller):
 
     __slots__ = (
         "plant", "cost", "method", "fallback", "warm_start", "design", "control_rate",
-        "preview", "preview_noise", "preview_seed", "observer",
-        "_last_k", "_log", "_warm", "_dws",
+        "preview", "preview_noise", "preview_seed", "observer", "constraints",
+        "_last_k", "_log", "_warm", "_dws", "_limits",
+        "_limit_log",
     )  # fmt: skip
 
     def __init__(
@@ -133,6 +145,7 @@ class SDREController(Controller):
         preview_noise: float = 0.0,
         preview_seed: int = 0,
         observer: Observer | None = None,
+        constraints: ConstraintLayer | None = None,
     ) -> None:
         if design not in DESIGNS:
             raise InputError(f"design: expected one of {', '.join(DESIGNS)}, found {design!r}")
@@ -154,6 +167,10 @@ class SDREController(Controller):
             )
         if observer is not None and not isinstance(observer, Observer):
             raise InputError(f"observer: expected an Observer, found {type(observer).__name__}")
+        if constraints is not None and not isinstance(constraints, ConstraintLayer):
+            raise InputError(
+                f"constraints: expected a ConstraintLayer, found {type(constraints).__name__}"
+            )
         if method not in ("sign", "schur"):
             raise InputError(f"method: expected 'sign' or 'schur', found {method!r}")
         if fallback not in ("last_good", "zero"):
@@ -180,9 +197,12 @@ class SDREController(Controller):
         self.preview_noise = float(preview_noise)
         self.preview_seed = int(preview_seed)
         self.observer = observer
+        self.constraints = constraints
         self.reset()
 
     def reset(self) -> None:
+        self._limits: tuple[Any, LimitPlan] | None = None
+        self._limit_log: list[tuple[float, bool]] = []
         self._last_k: np.ndarray | None = None
         self._log: list[tuple[float, int, float, float, bool, bool]] = []
         n, m = self.plant.n_states, self.plant.n_inputs
@@ -262,6 +282,49 @@ class SDREController(Controller):
         self._log.append((t, iters, residual, time.perf_counter() - start, fell_back, warm))
         return u
 
+    def limit(
+        self, x: np.ndarray, u: np.ndarray, w: np.ndarray, w_last: np.ndarray | None = None
+    ) -> None:
+        """The constraint layer on the input ``u`` (m,) at state ``x`` (n,), in place:
+        what :func:`nlqr.simulate` applies after each call of the controller when it
+        has ``constraints``. ``w`` (q,) is the disturbance now and ``w_last`` the one a
+        sample ago (None at the first sample): the rollout extrapolates their rate of
+        change. Its theta and whether the sample was infeasible are logged with the
+        sample."""
+        kern, plan = self._limit_plan()
+        lim = plan.records
+        kp = self.plant.kernel_plant()
+        assert kp is not None
+        rows = [w] if w_last is None else [w_last, w]
+        theta, level = limit_input(
+            kern, kp.param_values, lim, np.ascontiguousarray(x, dtype=np.float64), u,
+            np.ascontiguousarray(rows, dtype=np.float64), len(rows) - 1, -1,
+        )  # fmt: skip
+        self._limit_log.append((theta, level < lim.levels))
+
+    def _limit_plan(self) -> tuple[Any, LimitPlan]:
+        """The constraint layer's kernel addresses and plan (made at the first call)."""
+        if self._limits is None:
+            assert self.constraints is not None
+            kp = self.plant.kernel_plant()
+            if kp is None or not isinstance(self.cost, KernelCost):
+                raise InputError(
+                    "constraints: needs a plant with kernels and a SymbolicCost with bounds"
+                )
+            if self.control_rate is None:
+                raise InputError(
+                    "control_rate: the constraint layer needs the sample rate (Hz); pass it "
+                    "here or run the controller with nlqr.simulate"
+                )
+            plan = self.constraints.plan(kp, self.cost, 1.0 / self.control_rate)
+            self._limits = (for_run(addresses_for(kp, self.cost)), plan)
+        return self._limits
+
+    def limit_plan(self) -> tuple[Any, LimitPlan] | None:
+        """The constraint layer's kernel addresses and plan, where it has run (for the
+        run's report of its bounds)."""
+        return self._limits
+
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Per sample: ``t`` (s), ``iterations``, ``residual``, ``solve_time`` (s, matrices
         + solve + gain), ``fallback`` (bool) and ``warm`` (the warm start was accepted)."""
@@ -269,7 +332,7 @@ class SDREController(Controller):
             cols: list[tuple] = [(), (), (), (), (), ()]
         else:
             cols = list(zip(*self._log, strict=True))
-        return {
+        out = {
             "t": np.asarray(cols[0], dtype=float),
             "iterations": np.asarray(cols[1], dtype=np.int64),
             "residual": np.asarray(cols[2], dtype=float),
@@ -277,3 +340,8 @@ class SDREController(Controller):
             "fallback": np.asarray(cols[4], dtype=bool),
             "warm": np.asarray(cols[5], dtype=bool),
         }
+        if self.constraints is not None:
+            lim = list(zip(*self._limit_log, strict=True)) or [(), ()]
+            out["constraint_blend"] = np.asarray(lim[0], dtype=float)
+            out["constraint_infeasible"] = np.asarray(lim[1], dtype=bool)
+        return out

@@ -18,15 +18,19 @@ from ._kernel import (
     sdre_solve,
     sdre_solve_sampled,
 )
+from ._limit_kernel import LimitRecords, limit_input, stage_extremes
 
 __all__ = [
+    "LimitRecords",
     "WARM_CHORD_STEPS",
     "WARM_NEWTON_STEPS",
     "WARM_TARGET",
     "extrapolate_guess",
+    "limit_input",
     "make_preview_workspace",
     "preview_feedforward",
     "preview_feedforward_sampled",
     "sdre_solve",
     "sdre_solve_sampled",
+    "stage_extremes",
 ]

@@ -42,6 +42,7 @@ import numpy as np
 from ..controllers.kernels import (
     WARM_NEWTON_STEPS,
     extrapolate_guess,
+    limit_input,
     make_preview_workspace,
     preview_feedforward,
     preview_feedforward_sampled,
@@ -143,7 +144,8 @@ class LoopProblem(NamedTuple):
     ``pp`` (plant parameters), ``cp`` (cost parameters), ``x0`` (n,), ``w_half``
     (2 steps + 1, q): the disturbance at every half step, where RK4 evaluates it, and
     ``w_preview`` (samples + preview steps + 1, q): the disturbance the preview sees at
-    the sample times (the true one, possibly with noise), and ``gain`` (m, n): the gain
+    the sample times (the true one, possibly with noise; without a preview, the current
+    one where the constraint layer reads it), and ``gain`` (m, n): the gain
     of :attr:`ControlMode.FIXED_GAIN` (zeros otherwise).
     """
 
@@ -215,7 +217,9 @@ class LoopOutput(NamedTuple):
     (steps + 1, n) the estimate with output feedback (else (1, n), unused); per sample
     ``obs_fallback`` (the dual CARE had no stabilizing solution; the last gain was
     kept) and ``obs_time`` (s, the observer step: dual CARE and the filter's
-    integration over the sample; NaN untimed or without an observer)."""
+    integration over the sample; NaN untimed or without an observer); with the
+    constraint layer, per sample ``blend`` (its theta, 0: the SDRE input kept) and
+    ``kept`` (the priority level it kept; the layer's ``levels``: every bound)."""
 
     x: np.ndarray
     u: np.ndarray
@@ -228,6 +232,8 @@ class LoopOutput(NamedTuple):
     xhat: np.ndarray
     obs_fallback: np.ndarray
     obs_time: np.ndarray
+    blend: np.ndarray
+    kept: np.ndarray
 
 
 class LoopObserver(NamedTuple):
@@ -378,6 +384,8 @@ def make_output(
         xhat=np.full((steps + 1 if observed else 1, n), np.nan),
         obs_fallback=np.zeros(samples, dtype=np.bool_),
         obs_time=np.full(samples, np.nan),
+        blend=np.zeros(samples),
+        kept=np.zeros(samples, dtype=np.int64),
     )
 
 
@@ -428,14 +436,15 @@ _observer_step = compiled_rk4_stepper(_observer_stage)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Run the closed loop into ``out``; returns ``(stop, sample, detail)``.
 
     ``kern`` holds the addresses of the model's kernels
     (:class:`~nlqr.model._abi.KernelAddresses`); ``obs`` and ``ob`` the observer
     (:class:`LoopObserver`, :class:`ObserverBuffers`; mode :attr:`ObserverMode.NONE`
-    for full-state feedback). The loop is compiled once for every model and cached with
-    nlqr.
+    for full-state feedback); ``lim`` the constraint layer
+    (:class:`~nlqr.controllers.kernels.LimitRecords`, inactive without one). The loop
+    is compiled once for every model and cached with nlqr.
 
     ``stop`` is a :class:`LoopStop`: :attr:`~LoopStop.COMPLETED`, or the reason the loop
     stopped at ``sample``, with ``detail`` its code (for :attr:`~LoopStop.KERNEL_FAULT`,
@@ -543,6 +552,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob):  # type: ignore[no-
                     buf.a, buf.b, buf.r, buf.p, buf.k, buf.e, problem.w_preview, s,
                     settings.preview_steps, sub * h, buf.pws, u,
                 )  # fmt: skip
+        if lim.active:
+            steps = settings.preview_steps if settings.preview else -1
+            theta, level = limit_input(kern, pp, lim, xc, u, problem.w_preview, s, steps)
+            out.blend[s] = theta
+            out.kept[s] = level
         if settings.timed:
             out.step_time[s] = monotonic(buf.tbuf) - t_start
         for j in range(s * sub, (s + 1) * sub):
@@ -830,7 +844,7 @@ def _observer_sample(kern, pp, obs, ob, u, s, sub, h, out):  # type: ignore[no-u
 
 
 def loop_for(plant: KernelPlant, cost: KernelCost) -> partial[Any]:
-    """The loop ``(problem, settings, buffers, out, observer, observer buffers) -> (stop,
-    sample, detail)`` of a model: :func:`closed_loop` with the model's kernel addresses
+    """The loop ``(problem, settings, buffers, out, observer, observer buffers, limits)
+    -> (stop, sample, detail)`` of a model: :func:`closed_loop` with the model's kernel addresses
     and a fault record of its own (``loop_for(...).args[0].fault``)."""
     return partial(closed_loop, for_run(addresses_for(plant, cost)))

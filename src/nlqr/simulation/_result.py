@@ -44,10 +44,19 @@ class SimulationResult:
         ``observer_time`` (s, per control sample): the observer step's wall time (dual
         CARE and the filter's integration over the sample; NaN unless ``timed``), with
         ``solve_time`` then the control step alone.
+        With a constraint layer (``SDREController(constraints=...)``), also per sample
+        ``constraint_blend`` (the layer's theta: 0 where the SDRE input was kept, 1 for
+        the backup law) and ``constraint_infeasible`` (bool: a bound of lower priority
+        was given up there, :attr:`infeasible_samples`).
     dt : float
         Integrator step, s.
     control_rate : float
         Control sample rate, Hz.
+    bounds : dict of str to (float, float)
+        With a constraint layer: the bounds it kept, ``{output: (lower, upper)}``.
+    bound_extremes : dict of str to (float, float)
+        With a constraint layer: the smallest and largest value of each bounded output
+        over every RK4 stage of the run (:attr:`bound_violations`).
     """
 
     t: np.ndarray
@@ -60,6 +69,23 @@ class SimulationResult:
     diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
     dt: float
     control_rate: float
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    bound_extremes: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def bound_violations(self) -> dict[str, float]:
+        """The largest violation of each bound over every RK4 stage, in the output's
+        unit (0 where it held)."""
+        return {
+            name: max(0.0, lo - self.bound_extremes[name][0], self.bound_extremes[name][1] - hi)
+            for name, (lo, hi) in self.bounds.items()
+        }
+
+    @property
+    def infeasible_samples(self) -> int:
+        """Control samples at which the constraint layer could not keep every bound."""
+        flags = self.diagnostics.get("constraint_infeasible")
+        return 0 if flags is None else int(np.count_nonzero(flags))
 
     @property
     def fallbacks(self) -> int:

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from ..controllers import Controller, LQRController, PassiveController, SDREController
+from ..controllers.limits import no_limits
 from ..exceptions import InputError, NLQRWarning, RiccatiError, SimulationError
 from ..integrate import RK4_WORK_ROWS, rk4_stepper
 from ..model import KernelCost, KernelPlant, QuadraticCost, SDCPlant
@@ -266,6 +267,13 @@ def _simulate_python(
             plant, cost, xs[-1], active=controller.is_feedback,
             period=1.0 / control_rate if sampled else None,
         )  # fmt: skip
+    limited = controller.limit_plan() if isinstance(controller, SDREController) else None
+    extremes: dict[str, tuple[float, float]] = {}
+    if limited is not None:
+        kern, plan = limited
+        kp = plant.kernel_plant()
+        assert kp is not None
+        extremes = plan.extremes(kern, kp.param_values, xs, us, w_half, h)
     return SimulationResult(
         t=np.arange(steps + 1) * h,
         x=xs,
@@ -277,6 +285,8 @@ def _simulate_python(
         diagnostics=diagnostics,
         dt=h,
         control_rate=float(control_rate),
+        bounds={} if limited is None else limited[1].bounds,
+        bound_extremes=extremes,
     )
 
 
@@ -304,6 +314,8 @@ def _integrate(
         return 0.0 if integrand is None else integrand(x, u)
 
     step = rk4_stepper(stage)
+    sdre = controller if isinstance(controller, SDREController) else None
+    limited = sdre is not None and sdre.constraints is not None
     work = np.zeros((RK4_WORK_ROWS, x.size))
     x0, x = x, x.copy()
     J = 0.0
@@ -314,6 +326,9 @@ def _integrate(
             return  # diverged; reported by _raise_if_diverged
         try:
             u[:] = np.asarray(controller(k0 * h, x.copy()), dtype=np.float64).reshape(m)
+            if sdre is not None and limited:
+                w_last = w_half[2 * (k0 - substeps)] if s > 0 else None
+                sdre.limit(x, u, w_half[2 * k0], w_last)
         except InputError:  # the model is not finite where the loop ran away to
             _raise_if_ran_away(x, x0, k0 * h)
             raise
@@ -543,6 +558,9 @@ def _simulate_compiled(
     preview_steps, w_preview = (0, np.zeros((1, q))) if sdre is None else _preview(
         disturbance, q, samples, period, sdre.preview, sdre.preview_noise, sdre.preview_seed
     )  # fmt: skip
+    if sdre is not None and sdre.constraints is not None and sdre.preview is None:
+        # the layer's rollout holds the current disturbance (a preview of 0 s)
+        w_preview = _disturbance(disturbance, np.arange(samples + 1) * period, q)
     gain = np.zeros((m, n))
     mode = _loop.ControlMode.SDRE
     if isinstance(controller, PassiveController):
@@ -579,8 +597,11 @@ def _simulate_compiled(
         max_iter=DEFAULT_MAX_ITER,
         res_tol=DEFAULT_RESIDUAL_TOL,
     )
+    layer = None if sdre is None else sdre.constraints
+    plan = None if layer is None else layer.plan(kp, cost, period)
+    lim = no_limits(n, m, q) if plan is None else plan.records
     loop = _loop.loop_for(kp, cost)
-    stop, sample, detail = loop(problem, settings, buf, out, obs, obuf)
+    stop, sample, detail = loop(problem, settings, buf, out, obs, obuf, lim)
     t_stop = sample * period
     if stop == _loop.LoopStop.KERNEL_FAULT:
         raise InputError(fault_message(kp, cost, loop.args[0].fault))
@@ -612,6 +633,11 @@ def _simulate_compiled(
         diagnostics["xhat"] = out.xhat
         diagnostics["observer_fallback"] = out.obs_fallback
         diagnostics["observer_time"] = out.obs_time
+    extremes: dict[str, tuple[float, float]] = {}
+    if plan is not None:
+        diagnostics["constraint_blend"] = out.blend
+        diagnostics["constraint_infeasible"] = out.kept < lim.levels
+        extremes = plan.extremes(loop.args[0], kp.param_values, out.x, out.u, w_half, h)
     if mode == _loop.ControlMode.SDRE:
         _report_fallbacks(out.fallback, on_fallback)
     else:
@@ -634,6 +660,8 @@ def _simulate_compiled(
         diagnostics=diagnostics,
         dt=h,
         control_rate=float(control_rate),
+        bounds={} if plan is None else plan.bounds,
+        bound_extremes=extremes,
     )
 
 
