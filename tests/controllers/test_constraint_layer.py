@@ -73,8 +73,8 @@ def test_layer_input_is_the_closed_form_root_on_a_linear_plant() -> None:
     u_nom = np.array([20.0])  # pushing for the bound
     for speed in np.linspace(0.1, 5.0, 50):  # the fastest approach the backup can stop
         x = np.array([0.9, speed])
-        u_b = -lim.backup @ x
-        z = [_linear_rollout(A, B, x, v, lim.backup, lim.h, lim.horizon)[:, 0]
+        u_b = -lim.backup[0] @ x
+        z = [_linear_rollout(A, B, x, v, lim.backup[0], lim.h, lim.horizon)[:, 0]
              for v in (u_nom, u_b)]  # fmt: skip
         if z[0].max() > 1.0 >= z[1].max():  # the nominal crosses, the backup does not
             break
@@ -119,7 +119,7 @@ def test_bound_holds_at_every_stage_from_feasible_states(seed: int) -> None:
     tried = 0
     while tried < 6:
         x0 = np.array([rng.uniform(-0.9, 0.9), rng.uniform(-3.0, 3.0)])
-        u_b = np.clip(-lim.backup @ x0, -3.0, 3.0)
+        u_b = np.clip(-lim.backup[0] @ x0, -3.0, 3.0)
         g = limit_input(kern, kp.param_values, lim, x0, u_b.copy(), np.zeros((1, 0)), 0, -1)
         if g[1] < lim.levels:
             continue  # outside the feasible set

@@ -45,7 +45,8 @@ class LimitRecords(NamedTuple):
     (nb, m)) with ``lower``, ``upper`` (nb,) (+-inf for an open end), ``scale`` (nb,)
     (the margins are in units of it) and ``rank`` (nb,) (the priority: a bound of rank r
     is kept while r < the level, ``levels`` the number of ranks). The input bounds
-    ``u_lo``, ``u_hi`` (m,) clip every input. The backup gain ``backup`` (m, n), the
+    ``u_lo``, ``u_hi`` (m,) clip every input. The backup gains ``backup`` (levels, m,
+    n), one for the bounds kept at each level (row ``level - 1``), the
     rollout's ``horizon`` (samples), ``substeps`` per sample of step ``h`` (s),
     ``iterations`` (the root search's limit) and ``tol`` (its stop, in margin units).
     The rest is scratch.
@@ -113,12 +114,13 @@ _model_step = compiled_rk4_stepper(_model_stage)
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
-def _backup_into(lim, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """u <- clip(-K_b x, u_lo, u_hi)."""
+def _backup_into(lim, level, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """u <- clip(-K_b x, u_lo, u_hi), with the backup law of the bounds kept at
+    ``level``."""
     for i in range(u.shape[0]):
         acc = 0.0
         for j in range(x.shape[0]):
-            acc -= lim.backup[i, j] * x[j]
+            acc -= lim.backup[level - 1, i, j] * x[j]
         u[i] = min(max(acc, lim.u_lo[i]), lim.u_hi[i])
 
 
@@ -152,7 +154,7 @@ def _margin(kern, pp, lim, x, u0, known, level):  # type: ignore[no-untyped-def]
             lim.first[0] = t
         if lim.worst[0] == np.inf:
             return np.inf
-        _backup_into(lim, lim.xr, lim.ur)
+        _backup_into(lim, level, lim.xr, lim.ur)
         if preview_steps >= 0:
             row = s + min(int(t / lim.period + 0.5), preview_steps)
             for i in range(lim.wr.shape[0]):
@@ -181,7 +183,9 @@ def limit_input(kern, pp, lim, x, u, w_preview, s, preview_steps):  # type: igno
     """Replace the nominal input ``u`` (m,) at state ``x`` by the least modified safe
     one; returns ``(theta, level)``: the blend towards the backup (0: ``u`` unchanged
     but for the input bounds) and the priority level kept (``lim.levels``: every bound;
-    less: the sample was infeasible for the bounds of rank >= level).
+    less: the sample was infeasible for the bounds of rank >= level; 0: for every
+    bound, and ``u`` is the blend whose rollout crosses the first-priority bounds
+    latest).
 
     ``kern``: the model's kernel addresses; ``pp``: its parameters; ``w_preview``,
     ``s`` and ``preview_steps``: the disturbance the controller knows (see
@@ -190,15 +194,21 @@ def limit_input(kern, pp, lim, x, u, w_preview, s, preview_steps):  # type: igno
     known = (w_preview, s, preview_steps)
     for i in range(u.shape[0]):
         lim.un[i] = min(max(u[i], lim.u_lo[i]), lim.u_hi[i])
-    _backup_into(lim, x, lim.ub)
     level = lim.levels
-    g0 = _margin(kern, pp, lim, x, lim.un, known, level)
-    if g0 <= 0.0:
-        _blend_into(lim, 0.0, u)
-        return 0.0, level
-    g1 = _margin(kern, pp, lim, x, lim.ub, known, level)
-    if g1 > 0.0:
-        return _latest_crossing(kern, pp, lim, x, u, known), level - 1
+    g0 = g1 = 0.0
+    while level > 0:
+        g0 = _margin(kern, pp, lim, x, lim.un, known, level)
+        if g0 <= 0.0:
+            _blend_into(lim, 0.0, u)
+            return 0.0, level
+        _backup_into(lim, level, x, lim.ub)
+        g1 = _margin(kern, pp, lim, x, lim.ub, known, level)
+        if g1 <= 0.0:
+            break
+        level -= 1  # give up the bounds of the lowest priority left
+    if level == 0:
+        _backup_into(lim, 1, x, lim.ub)
+        return _latest_crossing(kern, pp, lim, x, u, known), 0
     lo, hi, glo, ghi = 0.0, 1.0, g0, g1
     side = 0
     for _ in range(lim.iterations):

@@ -75,11 +75,11 @@ class ConstraintLayer:
         never given up (the plant's actuator clips them anyway).
     backup_weight : float
         The backup law K_b is the LQR gain at the origin that weights the bounded
-        outputs alone, by Bryson's rule (1 / bound^2) times ``backup_weight``, against
-        the inputs by Bryson's rule on their bounds: larger values hold the bounds
-        harder, up to where the actuator's limit and lag make the law overshoot (> 0;
-        default 100, which on its own keeps the realistic quarter car's travel on the
-        11 cm bump to 54 mm).
+        outputs alone (those still kept, at each level of ``priority``), by Bryson's
+        rule (1 / bound^2) times ``backup_weight``, against the inputs by Bryson's
+        rule on their bounds: larger values hold the bounds harder, up to where the
+        actuator's limit and lag make the law overshoot (> 0; default 100, which on
+        its own keeps the realistic quarter car's travel on the 11 cm bump to 54 mm).
     substeps : int
         RK4 steps of the rollout over its first sample, where the candidate input is
         held (default 1).
@@ -187,6 +187,7 @@ class ConstraintLayer:
                           zip(lower, upper, strict=True)])  # fmt: skip
         step = period if self.step is None else self.step
         steps = max(1, int(round((self.horizon - period) / step)))
+        kept_rank = np.array([ranks.index(row[0]) for row in kept], dtype=np.int64)
         records = LimitRecords(
             active=True,
             c=np.ascontiguousarray(c),
@@ -194,11 +195,25 @@ class ConstraintLayer:
             lower=lower,
             upper=upper,
             scale=scale,
-            rank=np.array([ranks.index(row[0]) for row in kept], dtype=np.int64),
+            rank=kept_rank,
             levels=len(ranks),
             u_lo=u_lo,
             u_hi=u_hi,
-            backup=self._backup(plant, cost, c, d, lower, upper, u_lo, u_hi),
+            backup=np.ascontiguousarray(
+                [
+                    self._backup(
+                        plant,
+                        cost,
+                        c[kept_rank <= r],
+                        d[kept_rank <= r],
+                        lower[kept_rank <= r],
+                        upper[kept_rank <= r],
+                        u_lo,
+                        u_hi,
+                    )
+                    for r in range(len(ranks))
+                ]
+            ).reshape(len(ranks), m, n),
             horizon=steps,
             substeps=self.substeps,
             h=step,
@@ -289,6 +304,6 @@ def no_limits(n: int, m: int, q: int) -> LimitRecords:
     return LimitRecords(
         active=False, c=z((0, n)), d=z((0, m)), lower=z(0), upper=z(0), scale=z(0),
         rank=z(0, dtype=np.int64), levels=0, u_lo=np.full(m, -np.inf),
-        u_hi=np.full(m, np.inf), backup=z((m, n)), horizon=1, substeps=1, h=1.0,
+        u_hi=np.full(m, np.inf), backup=z((1, m, n)), horizon=1, substeps=1, h=1.0,
         period=1.0, iterations=1, tol=1.0, **_scratch(n, m, q, 0),
     )  # fmt: skip

@@ -1,0 +1,141 @@
+"""Hard limits on the realistic quarter car: the constraint layer against the constrained
+optimum, over the 11 cm bump (issue 27's study).
+
+Run ``python examples/hard_limits.py [OUT_DIR]``: it writes ``hard_limits.csv``,
+``hard_limits.md`` (the table) and ``hard_limits.png`` (rattlespace with its bound, body
+acceleration, tyre load and force of the unconstrained SDW, the constrained SDRE with and
+without preview and the constrained optimum). About two minutes, most of it IPOPT.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+import nlqr
+from nlqr.plants import car_bounds, cw_cost, sdw_cost
+from nlqr.studies.audit import ConstrainedSettings, constrained_optimum
+
+CAR = nlqr.QuarterCar(f_max=3500.0, actuator_tau=1 / 30, unilateral_tyre=True)
+BUMP = nlqr.Bump(a=0.055)
+T_FINAL = 1.0
+K2 = CAR.kernel_plant().params["k2"]  # N/m, the tyre's stiffness
+
+
+def _row(name: str, res: nlqr.SimulationResult, bounds: dict) -> dict[str, float | str]:
+    out = res.outputs
+    load = K2 * out["tyre_deflection"] / CAR.static_tyre_load  # > 1: the wheel is off
+    dt = res.dt
+    times = res.diagnostics.get("solve_time", np.array([np.nan]))
+    return {
+        "controller": name,
+        "largest |rattlespace| (mm)": 1e3 * float(np.max(np.abs(out["rattlespace"]))),
+        "travel violation (mm)": 1e3 * res.bound_violations.get("rattlespace", 0.0),
+        "largest tyre-load ratio": float(np.max(load)),
+        "time off the road (s)": float(np.count_nonzero(out["contact_force"] <= 0.0) * dt),
+        "peak |body acceleration| (m/s^2)": float(np.max(np.abs(out["body_acceleration"]))),
+        "peak |force| (N)": float(np.max(np.abs(out["actuator_force"]))),
+        "infeasible samples": res.infeasible_samples,
+        "samples changed": int(np.count_nonzero(res.diagnostics.get("constraint_blend", []))),
+        "step p50 (us)": 1e6 * float(np.nanmedian(times)) if np.any(np.isfinite(times)) else np.nan,
+        "bounds": ", ".join(bounds),
+    }
+
+
+def main(out_dir: Path) -> pd.DataFrame:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    travel = car_bounds(CAR)
+    cost = sdw_cost(CAR, bounds=travel)
+    both = sdw_cost(CAR, bounds=car_bounds(CAR, tyre_load=1.0))
+    runs: dict[str, tuple[nlqr.SimulationResult, dict]] = {}
+
+    def run(name: str, c: nlqr.SymbolicCost, preview: float | None,
+            layer: nlqr.ConstraintLayer | None) -> None:  # fmt: skip
+        ctl = nlqr.SDREController(CAR, c, preview=preview, constraints=layer)
+        runs[name] = (nlqr.simulate(CAR, ctl, BUMP, t_final=T_FINAL, timed=True), c.bounds)
+
+    layer = nlqr.ConstraintLayer()
+    for _ in range(2):  # the second pass is the one timed, alternating with and without
+        run("SDW", cost, None, None)
+        run("SDW + layer", cost, None, layer)
+        run("SDW, 200 ms preview", cost, 0.2, None)
+        run("SDW + layer, 200 ms preview", cost, 0.2, layer)
+    run(
+        "SDW + layer, preview, travel first",
+        both,
+        0.2,
+        nlqr.ConstraintLayer(priority=("rattlespace", "tyre_load")),
+    )
+    run(
+        "SDW + layer, preview, wheel first",
+        both,
+        0.2,
+        nlqr.ConstraintLayer(priority=("tyre_load", "rattlespace")),
+    )
+    # the constrained optimum: the least peak body acceleration with the travel bound
+    settings = ConstrainedSettings(horizon=0.3)
+    opt = constrained_optimum(cw_cost(CAR, bounds=travel), np.zeros(6), CAR.road_input(BUMP),
+                              settings, objective="peak", output="body_acceleration")  # fmt: skip
+    replay = nlqr.simulate(CAR, opt.controller(), BUMP, t_final=0.3, engine="python",
+                           cost=cost)  # fmt: skip
+    rows = [_row(name, res, b) for name, (res, b) in runs.items()]
+    rows.append(_row("constrained optimum (least peak, 0.3 s)", replay, travel))
+    table = pd.DataFrame(rows)
+    best = opt.value
+    table["peak / optimum's"] = table["peak |body acceleration| (m/s^2)"] / best
+    table.to_csv(out_dir / "hard_limits.csv", index=False)
+    (out_dir / "hard_limits.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
+    _figure(runs, replay, out_dir / "hard_limits.png")
+    return table
+
+
+def _figure(runs: dict, optimum: nlqr.SimulationResult, path: Path) -> None:
+    shown = {
+        "SDW (unconstrained)": runs["SDW"][0],
+        "constrained SDRE, no preview": runs["SDW + layer"][0],
+        "constrained SDRE, 200 ms preview": runs["SDW + layer, 200 ms preview"][0],
+        "constrained optimum": optimum,
+    }
+    styles = ["-", "--", "-", ":"]
+    widths = [1.0, 1.4, 1.8, 2.2]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    static = CAR.static_tyre_load
+    for (label, res), ls, lw in zip(shown.items(), styles, widths, strict=True):
+        keep = res.t <= 0.6
+        t = res.t[keep]
+        o = {k: v[keep] for k, v in res.outputs.items()}
+        axes[0].plot(t, 1e3 * o["rattlespace"], ls, lw=lw, label=label)
+        axes[1].plot(t, o["body_acceleration"], ls, lw=lw, label=label)
+        axes[2].plot(t, K2 * o["tyre_deflection"] / static, ls, lw=lw, label=label)
+        axes[3].plot(t, o["actuator_force"], ls, lw=lw, label=label)
+    for y in (-55.0, 55.0):
+        axes[0].axhline(
+            y, color="k", lw=0.8, ls="-.", label="travel bound +-55 mm" if y > 0 else None
+        )
+    axes[2].axhline(1.0, color="k", lw=0.8, ls="-.", label="wheel leaves the road (ratio 1)")
+    axes[0].set_ylabel("rattlespace (mm)")
+    axes[1].set_ylabel("body acceleration (m/s$^2$)")
+    axes[2].set_ylabel("dynamic tyre load / static")
+    axes[3].set_ylabel("actuator force (N)")
+    axes[3].set_xlabel("time (s)")
+    axes[0].set_title("Realistic quarter car, 11 cm bump: hard travel bound")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="lower right")
+    axes[2].legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    table = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("hard_limits"))
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(table.to_string(index=False))
