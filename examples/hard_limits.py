@@ -36,12 +36,12 @@ def _row(name: str, res: nlqr.SimulationResult, bounds: dict) -> dict[str, float
     times = res.diagnostics.get("solve_time", np.array([np.nan]))
     return {
         "controller": name,
-        "largest |rattlespace| (mm)": 1e3 * float(np.max(np.abs(out["rattlespace"]))),
+        "largest abs rattlespace (mm)": 1e3 * float(np.max(np.abs(out["rattlespace"]))),
         "travel violation (mm)": 1e3 * res.bound_violations.get("rattlespace", 0.0),
         "largest tyre-load ratio": float(np.max(load)),
         "time off the road (s)": float(np.count_nonzero(out["contact_force"] <= 0.0) * dt),
-        "peak |body acceleration| (m/s^2)": float(np.max(np.abs(out["body_acceleration"]))),
-        "peak |force| (N)": float(np.max(np.abs(out["actuator_force"]))),
+        "peak abs body acceleration (m/s^2)": float(np.max(np.abs(out["body_acceleration"]))),
+        "peak abs force (N)": float(np.max(np.abs(out["actuator_force"]))),
         "infeasible samples": res.infeasible_samples,
         "samples changed": int(np.count_nonzero(res.diagnostics.get("constraint_blend", []))),
         "step p50 (us)": 1e6 * float(np.nanmedian(times)) if np.any(np.isfinite(times)) else np.nan,
@@ -89,7 +89,7 @@ def main(out_dir: Path) -> pd.DataFrame:
     rows.append(_row("constrained optimum (least peak, 0.3 s)", replay, travel))
     table = pd.DataFrame(rows)
     best = opt.value
-    table["peak / optimum's"] = table["peak |body acceleration| (m/s^2)"] / best
+    table["peak / optimum's"] = table["peak abs body acceleration (m/s^2)"] / best
     table.to_csv(out_dir / "hard_limits.csv", index=False)
     (out_dir / "hard_limits.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
     _figure(runs, replay, out_dir / "hard_limits.png")
