@@ -1,0 +1,32 @@
+"""examples/hard_limits.py: the constraint layer's study against the constrained optimum,
+with the issue's conditions checked on the numbers the same run computes."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_hard_limits_study(tmp_path: Path) -> None:
+    spec = importlib.util.spec_from_file_location("hard_limits", EXAMPLES / "hard_limits.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    table = module.main(tmp_path).set_index("controller")
+    for name in ("hard_limits.csv", "hard_limits.md", "hard_limits.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    layered = table.loc["SDW + layer, 200 ms preview"]
+    assert layered["travel violation (mm)"] == 0.0  # at every RK4 stage
+    assert layered["largest abs rattlespace (mm)"] <= 55.0
+    assert layered["peak / optimum's"] <= 1.3  # against the optimum of the same run
+    free = table.loc["SDW, 200 ms preview"]
+    assert free["largest abs rattlespace (mm)"] > 55.0  # the bound binds
+    optimum = table.loc["constrained optimum (least peak, 0.3 s)"]
+    assert optimum["largest abs rattlespace (mm)"] <= 55.0 * (1 + 1e-6)
+    # the priority changes what is kept: travel first keeps the travel bound
+    travel_first = table.loc["SDW + layer, preview, travel first"]
+    wheel_first = table.loc["SDW + layer, preview, wheel first"]
+    assert travel_first["travel violation (mm)"] == 0.0
+    assert wheel_first["largest tyre-load ratio"] < travel_first["largest tyre-load ratio"]
