@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 import nlqr
+from nlqr.metrics import iso2631_weighted_rms
 from nlqr.plants import car_bounds, cw_cost, sdw_cost
 from nlqr.studies.audit import ConstrainedSettings, constrained_optimum
 
@@ -37,7 +38,7 @@ def _row(name: str, res: nlqr.SimulationResult, bounds: dict) -> dict[str, float
     return {
         "controller": name,
         "largest abs rattlespace (mm)": 1e3 * float(np.max(np.abs(out["rattlespace"]))),
-        "travel violation (mm)": 1e3 * res.bound_violations.get("rattlespace", 0.0),
+        "travel violation (mm)": 1e3 * res.bound_violations.get("rattlespace", np.nan),
         "largest tyre-load ratio": float(np.max(load)),
         "time off the road (s)": float(np.count_nonzero(out["contact_force"] <= 0.0) * dt),
         "peak abs body acceleration (m/s^2)": float(np.max(np.abs(out["body_acceleration"]))),
@@ -68,6 +69,12 @@ def main(out_dir: Path) -> pd.DataFrame:
         run("SDW, 200 ms preview", cost, 0.2, None)
         run("SDW + layer, 200 ms preview", cost, 0.2, layer)
     run(
+        "SDW + layer, extrapolated road",
+        cost,
+        None,
+        nlqr.ConstraintLayer(disturbance="extrapolated"),
+    )
+    run(
         "SDW + layer, preview, travel first",
         both,
         0.2,
@@ -93,6 +100,48 @@ def main(out_dir: Path) -> pd.DataFrame:
     table.to_csv(out_dir / "hard_limits.csv", index=False)
     (out_dir / "hard_limits.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
     _figure(runs, replay, out_dir / "hard_limits.png")
+    return table
+
+
+def iso_rows(out_dir: Path, duration: float = 6.0) -> pd.DataFrame:
+    """ISO 8608 classes A-D at 10, 20 and 30 m/s, the SDW cost with the travel bound,
+    no preview: SDW against SDW with the layer (``iso_roads.csv``)."""
+    cost = sdw_cost(CAR, bounds=car_bounds(CAR))
+    rows = []
+    for road_class in "ABCD":
+        for speed in (10.0, 20.0, 30.0):
+            road = nlqr.ISO8608Road(road_class=road_class, speed=speed, duration=duration, seed=1)
+            row: dict[str, float | str] = {"class": road_class, "speed (m/s)": speed}
+            for tag, layer in (("SDW", None), ("layer", nlqr.ConstraintLayer())):
+                ctl = nlqr.SDREController(CAR, cost, constraints=layer)
+                res = nlqr.simulate(CAR, ctl, road, t_final=duration)
+                o = res.outputs
+                row[f"{tag}: largest abs rattlespace (mm)"] = 1e3 * float(
+                    np.max(np.abs(o["rattlespace"]))
+                )
+                row[f"{tag}: Wk comfort (m/s^2)"] = iso2631_weighted_rms(
+                    o["body_acceleration"], 1.0 / res.dt
+                )
+                row[f"{tag}: largest tyre-load ratio"] = float(
+                    np.max(K2 * o["tyre_deflection"] / CAR.static_tyre_load)
+                )
+                row[f"{tag}: time off the road (s)"] = float(
+                    np.count_nonzero(o["contact_force"] <= 0.0) * res.dt
+                )
+                row[f"{tag}: peak abs force (N)"] = float(np.max(np.abs(o["actuator_force"])))
+                if layer is not None:
+                    row["layer: travel violation (mm)"] = 1e3 * res.bound_violations["rattlespace"]
+                    row["layer: infeasible samples"] = res.infeasible_samples
+                    row["layer: samples changed (%)"] = 100.0 * float(
+                        np.mean(res.diagnostics["constraint_blend"] > 0)
+                    )
+            row["comfort, layer / SDW"] = (
+                row["layer: Wk comfort (m/s^2)"] / row["SDW: Wk comfort (m/s^2)"]
+            )
+            rows.append(row)
+    table = pd.DataFrame(rows)
+    table.to_csv(out_dir / "iso_roads.csv", index=False)
+    (out_dir / "iso_roads.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
     return table
 
 
@@ -137,5 +186,8 @@ def _figure(runs: dict, optimum: nlqr.SimulationResult, path: Path) -> None:
 
 if __name__ == "__main__":
     table = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("hard_limits"))
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("hard_limits")
+    roads = iso_rows(out)
+    with pd.option_context("display.width", 250, "display.max_columns", 30):
         print(table.to_string(index=False))
+        print(roads.to_string(index=False))

@@ -30,3 +30,10 @@ def test_hard_limits_study(tmp_path: Path) -> None:
     wheel_first = table.loc["SDW + layer, preview, wheel first"]
     assert travel_first["travel violation (mm)"] == 0.0
     assert wheel_first["largest tyre-load ratio"] < travel_first["largest tyre-load ratio"]
+    # ISO 8608 roads, no preview: the comfort of classes B and C at 20 m/s within 10 %
+    # of the unconstrained SDW's, and no bound crossed on classes A-C
+    roads = module.iso_rows(tmp_path, duration=3.0).set_index(["class", "speed (m/s)"])
+    for road_class in "BC":
+        assert roads.loc[(road_class, 20.0), "comfort, layer / SDW"] <= 1.10
+    assert (roads.loc[["A", "B", "C"], "layer: travel violation (mm)"] == 0.0).all()
+    assert (tmp_path / "iso_roads.csv").stat().st_size > 0

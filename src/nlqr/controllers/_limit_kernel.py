@@ -67,6 +67,7 @@ class LimitRecords(NamedTuple):
     substeps: int
     h: float
     period: float
+    extrapolate: bool
     iterations: int
     tol: float
     xr: np.ndarray  # (n,) the rollout's state
@@ -132,8 +133,8 @@ def _margin(kern, pp, lim, x, u0, known, level):  # type: ignore[no-untyped-def]
     knows of it, ``known = (w_preview, s, preview_steps)``: with a preview,
     ``w_preview`` row ``s`` onwards, at the sample times, held beyond ``preview_steps``
     samples (0: the current disturbance, held); without (``preview_steps`` < 0), the
-    current disturbance, row ``s``, and its rate of change over the last sample (from
-    row ``s - 1``), extrapolated linearly."""
+    current disturbance, row ``s``, held, or with ``lim.extrapolate`` its rate of
+    change over the last sample (from row ``s - 1``) extrapolated linearly."""
     w_preview, s, preview_steps = known
     n = x.shape[0]
     for i in range(n):
@@ -159,7 +160,7 @@ def _margin(kern, pp, lim, x, u0, known, level):  # type: ignore[no-untyped-def]
             row = s + min(int(t / lim.period + 0.5), preview_steps)
             for i in range(lim.wr.shape[0]):
                 lim.wr[i] = w_preview[row, i]
-        elif s > 0:  # no preview: the disturbance's last rate of change, extrapolated
+        elif s > 0 and lim.extrapolate:  # no preview: the last rate of change, extrapolated
             slope = t / lim.period
             for i in range(lim.wr.shape[0]):
                 lim.wr[i] = w_preview[s, i] + slope * (w_preview[s, i] - w_preview[s - 1, i])

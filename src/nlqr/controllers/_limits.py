@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import sympy as sp
@@ -90,6 +90,12 @@ class ConstraintLayer:
         The rollout keeps each bound tightened by this fraction of it (default 0.01):
         room for what the rollout's step does not see (the plant's run takes finer
         steps).
+    disturbance : {"held", "extrapolated"}
+        Without a road preview, the disturbance the rollout assumes: the current one,
+        held (default), or its last rate of change, extrapolated (which sees a bump
+        earlier, but takes the rate of a rough road for a trend: on ISO 8608 roads it
+        changes far more samples than it must; docs/bounds.md). With a preview, the
+        previewed disturbance.
     iterations : int
         The root search's limit (default 30).
     tol : float
@@ -108,6 +114,7 @@ class ConstraintLayer:
     substeps: int = 1
     step: float | None = None
     margin: float = 0.01
+    disturbance: Literal["held", "extrapolated"] = "held"
     iterations: int = 30
     tol: float = 1e-9
 
@@ -124,6 +131,10 @@ class ConstraintLayer:
         ):  # fmt: skip
             raise InputError(
                 f"step: expected None or a time in (0, horizon] s, found {self.step!r}"
+            )
+        if self.disturbance not in ("held", "extrapolated"):
+            raise InputError(
+                f"disturbance: expected 'held' or 'extrapolated', found {self.disturbance!r}"
             )
         if isinstance(self.margin, bool) or not (
             isinstance(self.margin, int | float) and 0 <= self.margin < 1
@@ -218,6 +229,7 @@ class ConstraintLayer:
             substeps=self.substeps,
             h=step,
             period=period,
+            extrapolate=self.disturbance == "extrapolated",
             iterations=self.iterations,
             tol=self.tol,
             **_scratch(n, m, q, nb),
@@ -305,5 +317,5 @@ def no_limits(n: int, m: int, q: int) -> LimitRecords:
         active=False, c=z((0, n)), d=z((0, m)), lower=z(0), upper=z(0), scale=z(0),
         rank=z(0, dtype=np.int64), levels=0, u_lo=np.full(m, -np.inf),
         u_hi=np.full(m, np.inf), backup=z((1, m, n)), horizon=1, substeps=1, h=1.0,
-        period=1.0, iterations=1, tol=1.0, **_scratch(n, m, q, 0),
+        period=1.0, extrapolate=False, iterations=1, tol=1.0, **_scratch(n, m, q, 0),
     )  # fmt: skip
