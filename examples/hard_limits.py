@@ -4,7 +4,8 @@ optimum, over the 11 cm bump (issue 27's study).
 Run ``python examples/hard_limits.py [OUT_DIR]``: it writes ``hard_limits.csv``,
 ``hard_limits.md`` (the table) and ``hard_limits.png`` (rattlespace with its bound, body
 acceleration, tyre load and force of the unconstrained SDW, the constrained SDRE with and
-without preview and the constrained optimum). About two minutes, most of it IPOPT.
+without preview, the constrained NMPC and the constrained optimum). About three minutes,
+most of it IPOPT (the constrained NMPC solves a 150-sample horizon at every sample).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ def _row(name: str, res: nlqr.SimulationResult, bounds: dict) -> dict[str, float
     }
 
 
-def main(out_dir: Path) -> pd.DataFrame:
+def main(out_dir: Path, *, nmpc_horizon: int = 150) -> pd.DataFrame:
     out_dir.mkdir(parents=True, exist_ok=True)
     travel = car_bounds(CAR)
     cost = sdw_cost(CAR, bounds=travel)
@@ -92,15 +93,40 @@ def main(out_dir: Path) -> pd.DataFrame:
                               settings, objective="peak", output="body_acceleration")  # fmt: skip
     replay = nlqr.simulate(CAR, opt.controller(), BUMP, t_final=0.3, engine="python",
                            cost=cost)  # fmt: skip
+    nmpc, nmpc_time = _constrained_nmpc(cost, runs["SDW + layer, 200 ms preview"][0],
+                                        nmpc_horizon)  # fmt: skip
     rows = [_row(name, res, b) for name, (res, b) in runs.items()]
+    rows.append(_row(f"constrained NMPC, {nmpc_horizon} ms preview (IPOPT)", nmpc, travel))
+    rows[-1]["step p50 (us)"] = 1e6 * nmpc_time
     rows.append(_row("constrained optimum (least peak, 0.3 s)", replay, travel))
     table = pd.DataFrame(rows)
     best = opt.value
     table["peak / optimum's"] = table["peak abs body acceleration (m/s^2)"] / best
     table.to_csv(out_dir / "hard_limits.csv", index=False)
     (out_dir / "hard_limits.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
-    _figure(runs, replay, out_dir / "hard_limits.png")
+    _figure(runs, nmpc, replay, out_dir / "hard_limits.png")
     return table
+
+
+def _constrained_nmpc(
+    cost: nlqr.SymbolicCost, layered: nlqr.SimulationResult, horizon: int
+) -> tuple[nlqr.SimulationResult, float]:
+    """The audit's NMPC with the cost's bounds as path constraints, ``horizon`` samples
+    of preview
+    (CasADi + IPOPT at every sample), replayed through simulate; and its step p50 (s)."""
+    from nlqr.experiments.audit import run_nmpc
+    from nlqr.model.casadi import casadi_model
+    from nlqr.studies.audit import HeldInputs, HoldGrid, origin_P
+
+    grid = HoldGrid(1000.0, 10, int(round(T_FINAL * 1000.0)))
+    passive = nlqr.simulate(CAR, nlqr.PassiveController(1), BUMP, t_final=T_FINAL, cost=cost)
+    scales = (np.maximum(np.max(np.abs(passive.x), axis=0), 1e-9), np.array([CAR.f_max]))
+    run = run_nmpc(casadi_model(cost), grid, CAR.road_input(BUMP), variant="preview",
+                   horizon=horizon, terminal_P=origin_P(cost), scales=scales,
+                   J_scale=layered.J * horizon / grid.intervals, bounded=True)  # fmt: skip
+    replay = nlqr.simulate(CAR, HeldInputs(run.u, 1000.0), BUMP, t_final=T_FINAL,
+                           engine="python", cost=cost)  # fmt: skip
+    return replay, float(np.median(run.solve_time))
 
 
 def iso_rows(out_dir: Path, duration: float = 6.0) -> pd.DataFrame:
@@ -145,15 +171,18 @@ def iso_rows(out_dir: Path, duration: float = 6.0) -> pd.DataFrame:
     return table
 
 
-def _figure(runs: dict, optimum: nlqr.SimulationResult, path: Path) -> None:
+def _figure(
+    runs: dict, nmpc: nlqr.SimulationResult, optimum: nlqr.SimulationResult, path: Path
+) -> None:
     shown = {
         "SDW (unconstrained)": runs["SDW"][0],
         "constrained SDRE, no preview": runs["SDW + layer"][0],
         "constrained SDRE, 200 ms preview": runs["SDW + layer, 200 ms preview"][0],
+        "constrained NMPC": nmpc,
         "constrained optimum": optimum,
     }
-    styles = ["-", "--", "-", ":"]
-    widths = [1.0, 1.4, 1.8, 2.2]
+    styles = ["-", "--", "-", "-.", ":"]
+    widths = [1.0, 1.4, 1.8, 1.4, 2.2]
     fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
     static = CAR.static_tyre_load
     for (label, res), ls, lw in zip(shown.items(), styles, widths, strict=True):

@@ -112,8 +112,13 @@ def test_bench_json_keys(tmp_path, capsys):
         "observer_control_step_us_p50",
         "observer_step_us_p50",
         "observer_step_ratio",
+        "constrained_step_us_p50",
+        "constrained_step_ratio",
     ):
         assert key in data
+    assert data["constrained_step_ratio"] == (
+        data["constrained_step_us_p50"] / data["unconstrained_real_step_us_p50"]
+    )
     total = data["observer_total_step_us_p50"]  # issue 13: control + observer, same run
     assert data["observer_step_ratio"] == total / data["observer_control_step_us_p50"]
     assert data["observer_step_us_p50"] > 0 and data["observer_dual_fallbacks"] == 0

@@ -14,7 +14,7 @@ def test_hard_limits_study(tmp_path: Path) -> None:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    table = module.main(tmp_path).set_index("controller")
+    table = module.main(tmp_path, nmpc_horizon=20).set_index("controller")
     for name in ("hard_limits.csv", "hard_limits.md", "hard_limits.png"):
         assert (tmp_path / name).stat().st_size > 0
     layered = table.loc["SDW + layer, 200 ms preview"]
@@ -25,6 +25,9 @@ def test_hard_limits_study(tmp_path: Path) -> None:
     assert free["largest abs rattlespace (mm)"] > 55.0  # the bound binds
     optimum = table.loc["constrained optimum (least peak, 0.3 s)"]
     assert optimum["largest abs rattlespace (mm)"] <= 55.0 * (1 + 1e-6)
+    # the constrained NMPC (a short horizon here): a step of IPOPT against the layer's
+    nmpc = table.loc["constrained NMPC, 20 ms preview (IPOPT)"]
+    assert nmpc["step p50 (us)"] > 10 * layered["step p50 (us)"]
     # the priority changes what is kept: travel first keeps the travel bound
     travel_first = table.loc["SDW + layer, preview, travel first"]
     wheel_first = table.loc["SDW + layer, preview, wheel first"]

@@ -140,6 +140,12 @@ def bench_command(
         f"{out['observer_step_us_p50']:.1f} us, together {out['observer_total_step_us_p50']:.1f}"
         f" us: {out['observer_step_ratio']:.2f}x the control step (same run; target <= 2x)"
     )
+    echo(
+        f"constraint layer (realistic car, SDW, travel bound, {out['preview_s'] * 1e3:.0f} ms "
+        f"preview): step p50 {out['constrained_step_us_p50']:.1f} us against "
+        f"{out['unconstrained_real_step_us_p50']:.1f} us without it, "
+        f"{out['constrained_step_ratio']:.2f}x (same run, alternating)"
+    )
     if "nmpc_step_ms_p50" in out:
         echo(
             f"NMPC baseline (CasADi + IPOPT, {out['nmpc_horizon_s'] * 1e3:.0f} ms horizon, road "

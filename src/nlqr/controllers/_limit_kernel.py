@@ -83,6 +83,17 @@ class LimitRecords(NamedTuple):
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
+def _output(lim, i, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Bounded output ``i`` at (x, u): c_i x + d_i u."""
+    z = 0.0
+    for j in range(x.shape[0]):
+        z += lim.c[i, j] * x[j]
+    for j in range(u.shape[0]):
+        z += lim.d[i, j] * u[j]
+    return z
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
 def _track(lim, level, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Raise ``lim.worst[0]`` to the largest scaled crossing at (x, u) of the bounds kept
     at ``level``; a non-finite state is an infinite crossing."""
@@ -90,11 +101,7 @@ def _track(lim, level, x, u):  # type: ignore[no-untyped-def]  # pragma: no cove
     for i in range(lim.c.shape[0]):
         if lim.rank[i] >= level:
             continue
-        z = 0.0
-        for j in range(x.shape[0]):
-            z += lim.c[i, j] * x[j]
-        for j in range(u.shape[0]):
-            z += lim.d[i, j] * u[j]
+        z = _output(lim, i, x, u)
         g = max(z - lim.upper[i], lim.lower[i] - z) / lim.scale[i]
         if not g <= worst:  # NaN counts as crossed
             worst = g if np.isfinite(g) else np.inf
@@ -256,18 +263,20 @@ def _latest_crossing(kern, pp, lim, x, u, known):  # type: ignore[no-untyped-def
 
 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
+def _extremes_at(lim, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Fold the bounded outputs at (x, u) into ``lim.zlo`` and ``lim.zhi``."""
+    for i in range(lim.c.shape[0]):
+        z = _output(lim, i, x, u)
+        lim.zlo[i] = min(lim.zlo[i], z)
+        lim.zhi[i] = max(lim.zhi[i], z)
+
+
+@nb.njit(nogil=True, error_model="numpy", inline="always")
 def _plant_stage(ctx, stage, t, x, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The plant's x' at an RK4 stage (as the compiled loop evaluates it), after the
     stage's outputs are folded into ``lim.zlo`` / ``lim.zhi``."""
     kern, pp, lim, u, w_half, j = ctx
-    for i in range(lim.c.shape[0]):
-        z = 0.0
-        for k in range(x.shape[0]):
-            z += lim.c[i, k] * x[k]
-        for k in range(u.shape[0]):
-            z += lim.d[i, k] * u[k]
-        lim.zlo[i] = min(lim.zlo[i], z)
-        lim.zhi[i] = max(lim.zhi[i], z)
+    _extremes_at(lim, x, u)
     call_rhs(kern, t, x, u, w_half[2 * j + (stage + 1) // 2], pp, out)
     return 0.0
 
@@ -287,11 +296,4 @@ def stage_extremes(kern, pp, lim, xs, us, w_half, h):  # type: ignore[no-untyped
         lim.xr[:] = xs[j]
         _plant_step((kern, pp, lim, us[j], w_half, j), j * h, h, lim.xr, lim.rk)
     last = xs.shape[0] - 1
-    for i in range(lim.c.shape[0]):
-        z = 0.0
-        for k in range(xs.shape[1]):
-            z += lim.c[i, k] * xs[last, k]
-        for k in range(us.shape[1]):
-            z += lim.d[i, k] * us[last, k]
-        lim.zlo[i] = min(lim.zlo[i], z)
-        lim.zhi[i] = max(lim.zhi[i], z)
+    _extremes_at(lim, xs[last], us[last])

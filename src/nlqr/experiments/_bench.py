@@ -40,9 +40,9 @@ import numpy as np
 import scipy
 import scipy.linalg
 
-from ..controllers import PassiveController, SDREController
+from ..controllers import ConstraintLayer, PassiveController, SDREController
 from ..exceptions import InputError
-from ..plants import QuarterCar, cw_cost, sdw_cost
+from ..plants import QuarterCar, car_bounds, cw_cost, sdw_cost
 from ..roads import Bump
 from ..simulation import closed_loop, simulate
 
@@ -224,6 +224,32 @@ def _observer_figures(
     }
 
 
+def _constrained_figures(
+    duration: float, a: float, repeats: int, progress: Callable[[str], None]
+) -> dict[str, Any]:
+    """The constraint layer's step against the same controller's without it, alternating
+    in one run: the realistic car, SDW with the travel bound and road preview
+    (docs/bounds.md)."""
+    car = QuarterCar(f_max=3500.0, actuator_tau=1 / 30, unilateral_tyre=True)
+    cost = sdw_cost(car, bounds=car_bounds(car))
+    road = Bump(a=a)
+    best = [np.inf, np.inf]
+    infeasible = 0
+    for _ in range(repeats):
+        for i, layer in enumerate((None, ConstraintLayer())):
+            ctl = SDREController(car, cost, preview=PREVIEW_S, constraints=layer)
+            res = simulate(car, ctl, road, t_final=duration, timed=True)
+            best[i] = min(best[i], float(np.median(res.diagnostics["solve_time"])) * 1e6)
+            infeasible = res.infeasible_samples if layer is not None else infeasible
+        progress("constrained runs")
+    return {
+        "unconstrained_real_step_us_p50": best[0],
+        "constrained_step_us_p50": best[1],
+        "constrained_step_ratio": best[1] / best[0],
+        "constrained_infeasible_samples": infeasible,
+    }
+
+
 def _no_progress(stage: str) -> None:
     pass
 
@@ -311,6 +337,7 @@ def run_bench(
         out[f"{key}_step_us_p50"] = min(step_runs)
         out[f"{key}_fallbacks"] = res.fallbacks
     out["preview_s"] = PREVIEW_S
+    out.update(_constrained_figures(s.duration, s.a, s.repeats, progress))
     out.update(_observer_figures(s.duration, s.a, s.repeats, progress))
     if s.nmpc:
         out.update(_nmpc_figures(car, road, min(s.duration, 0.2)))

@@ -77,6 +77,7 @@ def run_nmpc(
     J_scale: float,
     tol: float = 1e-8,
     max_iter: int = 50,
+    bounded: bool = False,
 ) -> NmpcRun:
     """Run NMPC in closed loop over ``grid`` from rest, on the road height ``road``.
 
@@ -100,6 +101,11 @@ def run_nmpc(
         Objective scale of each horizon problem (> 0).
     tol, max_iter
         IPOPT's settings per sample.
+    bounded : bool
+        Constrained NMPC: the cost's hard bounds (``model.bounded``, ``model.lower``,
+        ``model.upper``) are path constraints of each horizon problem, at every
+        predicted hold instant after the first (the state there, with the input of the
+        interval that ends there) and on every input. Default False.
 
     Returns
     -------
@@ -115,12 +121,15 @@ def run_nmpc(
     pred_grid = HoldGrid(grid.control_rate, 1, grid.intervals + horizon)
     preview = stage_samples(road, pred_grid, q)
     solver, n_var = _horizon_solver(model, pred_grid, horizon, terminal_P, scales, J_scale, tol,
-                                    max_iter)  # fmt: skip
+                                    max_iter, bounded)  # fmt: skip
+    b = len(model.bound_names) if bounded else 0
+    lbg = np.concatenate([np.zeros(n * horizon), np.tile(model.lower, horizon * (b > 0))])
+    ubg = np.concatenate([np.zeros(n * horizon), np.tile(model.upper, horizon * (b > 0))])
     x_scale, u_scale = scales
     x = np.zeros(n)
     xs, us, times = [x.copy()], [], np.zeros(grid.intervals)
     v = np.zeros(n_var)
-    lam_g = np.zeros(n * horizon)
+    lam_g = np.zeros(n * horizon + b * horizon)
     lam_x = np.zeros(n_var)
     failures = 0
     J = 0.0
@@ -131,7 +140,7 @@ def run_nmpc(
         v[:n] = x / x_scale
         w_pred = _predicted_road(variant, k, preview, float(w_true[0, k]), horizon)
         start = time.perf_counter()
-        sol = solver(x0=v, lam_x0=lam_x, lam_g0=lam_g, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0,
+        sol = solver(x0=v, lam_x0=lam_x, lam_g0=lam_g, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
                      p=ca.DM(w_pred).reshape((-1, 1)))  # fmt: skip
         times[k] = time.perf_counter() - start
         if not solver.stats()["success"]:
@@ -144,7 +153,7 @@ def run_nmpc(
         xs.append(x.copy())
         us.append(u.copy())
         v, lam_x, lam_g = _shift(v_opt, np.asarray(sol["lam_x"]).ravel(),
-                                 np.asarray(sol["lam_g"]).ravel(), n, m, horizon)  # fmt: skip
+                                 np.asarray(sol["lam_g"]).ravel(), n, m, horizon, b)  # fmt: skip
     return NmpcRun(J=J, u=np.array(us), x=np.array(xs), solve_time=times, failures=failures)
 
 
@@ -157,8 +166,10 @@ def _horizon_solver(
     J_scale: float,
     tol: float,
     max_iter: int,
+    bounded: bool,
 ) -> tuple[ca.Function, int]:
-    """The horizon NLP, with the predicted road as its parameter (q 3, horizon)."""
+    """The horizon NLP, with the predicted road as its parameter (q 3, horizon); with
+    ``bounded``, the bounds' path constraints after the dynamics'."""
     n, m, q = model.n_states, model.n_inputs, model.n_disturbances
     step = interval_function(model, HoldGrid(grid.control_rate, 1, horizon))
     x_scale, u_scale = scales
@@ -171,6 +182,9 @@ def _horizon_solver(
     if terminal_P is not None:
         obj = obj + ca.bilin(ca.DM(terminal_P), x[:, -1], x[:, -1])
     g = ca.reshape((x[:, 1:] - x_next) / ca.repmat(ca.DM(x_scale), 1, horizon), -1, 1)
+    if bounded and model.bound_names:
+        y = model.bounded.map(horizon)(x[:, 1:], u)
+        g = ca.vertcat(g, ca.reshape(y, -1, 1))
     v = ca.veccat(xs, us)
     opts: dict[str, Any] = {
         "ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": 0,
@@ -182,14 +196,27 @@ def _horizon_solver(
 
 
 def _shift(
-    v: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray, n: int, m: int, horizon: int
+    v: np.ndarray,
+    lam_x: np.ndarray,
+    lam_g: np.ndarray,
+    n: int,
+    m: int,
+    horizon: int,
+    b: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Shift a horizon solution by one interval (the last interval repeated)."""
+    """Shift a horizon solution by one interval (the last interval repeated); ``b``
+    bound multipliers per interval follow the dynamics'."""
     nx = n * (horizon + 1)
     X = v[:nx].reshape(horizon + 1, n)
     U = v[nx:].reshape(horizon, m)
     X = np.vstack([X[1:], X[-1:]])
     U = np.vstack([U[1:], U[-1:]])
-    G = lam_g.reshape(horizon, n)
+    G = lam_g[: n * horizon].reshape(horizon, n)
     G = np.vstack([G[1:], G[-1:]])
-    return np.concatenate([X.ravel(), U.ravel()]), np.zeros_like(lam_x), G.ravel()
+    Gb = lam_g[n * horizon :].reshape(horizon, b)
+    Gb = np.vstack([Gb[1:], Gb[-1:]])
+    return (
+        np.concatenate([X.ravel(), U.ravel()]),
+        np.zeros_like(lam_x),
+        np.concatenate([G.ravel(), Gb.ravel()]),
+    )
