@@ -121,7 +121,7 @@ def run_nmpc(
     pred_grid = HoldGrid(grid.control_rate, 1, grid.intervals + horizon)
     preview = stage_samples(road, pred_grid, q)
     solver, n_var = _horizon_solver(model, pred_grid, horizon, terminal_P, scales, J_scale, tol,
-                                    max_iter, bounded)  # fmt: skip
+                                    max_iter, bounded=bounded)  # fmt: skip
     b = len(model.bound_names) if bounded else 0
     lbg = np.concatenate([np.zeros(n * horizon), np.tile(model.lower, horizon * (b > 0))])
     ubg = np.concatenate([np.zeros(n * horizon), np.tile(model.upper, horizon * (b > 0))])
@@ -166,6 +166,7 @@ def _horizon_solver(
     J_scale: float,
     tol: float,
     max_iter: int,
+    *,
     bounded: bool,
 ) -> tuple[ca.Function, int]:
     """The horizon NLP, with the predicted road as its parameter (q 3, horizon); with
