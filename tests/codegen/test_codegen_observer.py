@@ -12,6 +12,8 @@ the compiled ``simulate``'s to 1e-9, with the SDRE filter (warm and cold) and th
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -28,12 +30,12 @@ pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler (
 RATE, SUBSTEPS, T_FINAL = 1000.0, 10, 1.0
 
 
-def _design(gain="sdre", seed=3):
+def _design(gain="sdre", seed=3, readings="stages"):
     feedback = "observer" if gain == "sdre" else "observer-fixed"
     design = output_feedback_design(feedback=feedback, seed=seed)
     assert (design.control_rate, design.substeps) == (RATE, SUBSTEPS)
     road = design.car.road_input(Bump(a=0.055))
-    return design.car, design.cost, road, design.observer
+    return design.car, design.cost, road, dataclasses.replace(design.observer, readings=readings)
 
 
 def _library(car, cost, road, observer, warm):
@@ -65,19 +67,23 @@ def _c_loop(car, road, observer, step):
             x, y[4 * jj : 4 * jj + 4] = rk4_readings(
                 kp, observer, x, u, j * h, h, wh[2 * j : 2 * j + 3], noise[s]
             )
-        obs_diags.append(step.observe(u, y))
+        held = observer.readings == "held"  # the sample instant's reading alone
+        obs_diags.append(step.observe(u, y[:1] if held else y))
         xhats.append(step.xhat.copy())
     return np.array(us), np.array(xhats), diags, obs_diags
 
 
 @pytest.mark.parametrize(
-    ("gain", "warm"), [("sdre", True), ("sdre", False), ("fixed", True)],
-    ids=["sdre-warm", "sdre-cold", "fixed"],
+    ("gain", "warm", "readings"),
+    [("sdre", True, "stages"), ("sdre", False, "stages"), ("fixed", True, "stages"),
+     ("sdre", True, "held"), ("fixed", True, "held")],
+    ids=["sdre-warm", "sdre-cold", "fixed", "sdre-held", "fixed-held"],
 )  # fmt: skip
-def test_output_feedback_agrees_with_compiled_simulate(tmp_path, gain, warm):
-    car, cost, road, observer = _design(gain)
+def test_output_feedback_agrees_with_compiled_simulate(tmp_path, gain, warm, readings):
+    car, cost, road, observer = _design(gain, readings=readings)
     code = generate_c(cost, name="susp", observer=observer, control_rate=RATE,
                       substeps=SUBSTEPS)  # fmt: skip
+    assert code.reading_rows == (1 if readings == "held" else 4 * SUBSTEPS)
     step = CStep(code, compile_shared(code, tmp_path), warm=warm)
     res = _library(car, cost, road, observer, warm)
     u_c, xhat_c, diags, obs_diags = _c_loop(car, road, observer, step)

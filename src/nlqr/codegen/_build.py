@@ -118,7 +118,7 @@ class CStep:
             self._observe.argtypes = [ctypes.c_void_p, dptr, dptr, ctypes.POINTER(_Diag)]
             self._observe.restype = ctypes.c_int
             self._uo = np.zeros(code.n_inputs)
-            self._y = np.zeros((4 * code.substeps, code.n_sensors))
+            self._y = np.zeros((code.reading_rows, code.n_sensors))
             self._uop = self._uo.ctypes.data_as(dptr)
             self._yp = self._y.ctypes.data_as(dptr)
 
@@ -154,8 +154,9 @@ class CStep:
 
     def observe(self, u: Any, y: Any) -> dict[str, float]:
         """The filter over one sample (``nlqr_<name>_observe``): the applied control
-        ``u`` (m,) and the readings ``y`` (4 substeps, p) at the RK4 stages; returns the
-        diagnostics of the sample's dual CARE."""
+        ``u`` (m,) and the readings ``y`` (``reading_rows``, p): at the RK4 stages
+        (4 substeps rows), or the sample instant's alone (1 row, an observer with
+        ``readings="held"``); returns the diagnostics of the sample's dual CARE."""
         if not self._code.n_sensors:
             raise InputError("observe: this code was generated without an observer")
         self._uo[:] = np.asarray(u, dtype=np.float64)

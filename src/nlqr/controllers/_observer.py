@@ -94,6 +94,12 @@ class Observer:
     u_min, u_max : array_like (m,), optional
         Input limits the filter knows: it integrates its model with clip(u, u_min,
         u_max), the force a saturating actuator applies (default unlimited).
+    readings : {"stages", "held"}
+        When the sensors are read. ``"stages"`` (default): at every RK4 stage of the
+        plant's integration over the sample, an idealisation that makes the filter's
+        integration as accurate as the plant's. ``"held"``: once per sample, at the
+        sample instant, and the reading held over the sample's integration: what an
+        ECU does, which samples its sensors with its control (docs/your_own_plant.md).
     """
 
     ma: Any
@@ -108,6 +114,7 @@ class Observer:
     coordinates: Any = None
     u_min: Any = None
     u_max: Any = None
+    readings: Literal["stages", "held"] = "stages"
     p: int = field(default=0, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -139,6 +146,8 @@ class Observer:
                     raise InputError(f"{name}: expected (m,) limits, found {value!r}")
                 object.__setattr__(self, name, arr)
         object.__setattr__(self, "p", p)
+        if self.readings not in ("stages", "held"):
+            raise InputError(f"readings: expected 'stages' or 'held', found {self.readings!r}")
         if self.gain not in ("sdre", "fixed"):
             raise InputError(f"gain: expected 'sdre' or 'fixed', found {self.gain!r}")
         if np.any(self.noise_density < 0):

@@ -244,7 +244,9 @@ class LoopObserver(NamedTuple):
     (the fixed gain; the SDRE filter overwrites it, starting from it). The dual CARE is
     solved in the coordinates x = T z: ``t`` (n, n) is T, ``tinv`` its inverse, and
     ``w`` is given in those coordinates (T^-1 W T^-T). ``u_lo``, ``u_hi`` (m,): the
-    input limits the filter knows (it integrates its model with clip(u, u_lo, u_hi))."""
+    input limits the filter knows (it integrates its model with clip(u, u_lo, u_hi)).
+    ``held``: the sensors are read once, at the sample instant, and the reading held
+    over the sample (else at every RK4 stage of the plant's integration)."""
 
     mode: int
     ma: np.ndarray
@@ -258,6 +260,7 @@ class LoopObserver(NamedTuple):
     tinv: np.ndarray
     u_lo: np.ndarray
     u_hi: np.ndarray
+    held: bool
 
 
 class ObserverBuffers(NamedTuple):
@@ -329,6 +332,7 @@ def no_observer(n: int, m: int) -> tuple[LoopObserver, ObserverBuffers]:
         tinv=np.eye(n),
         u_lo=np.full(m, -np.inf),
         u_hi=np.full(m, np.inf),
+        held=False,
     )
     return obs, make_observer_buffers(n, m, 1)
 
@@ -423,9 +427,11 @@ def _predicted_stage(ctx, stage, t, x, out):  # type: ignore[no-untyped-def]  # 
 @nb.njit(nogil=True, error_model="numpy", inline="always")
 def _observer_stage(ctx, stage, t, z, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The filter's xh' at an RK4 stage, read from the plant's recorded stage ``row +
-    stage`` (:func:`_plant_stage_recorded`)."""
+    stage`` (:func:`_plant_stage_recorded`), or with held readings from the sample
+    instant's (row 0) at every stage."""
     kern, pp, obs, ob, uf, s, row = ctx
-    _observer_rhs(kern, pp, obs, ob, z, uf, ob.sd[row + stage], ob.sx[row + stage], s, out)
+    r = 0 if obs.held else row + stage
+    _observer_rhs(kern, pp, obs, ob, z, uf, ob.sd[r], ob.sx[r], s, out)
     return 0.0
 
 

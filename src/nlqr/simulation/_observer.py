@@ -51,6 +51,6 @@ def observer_records(
     obs = _loop.LoopObserver(
         mode=int(mode), ma=observer.ma, mx=observer.mx, w=w_z, v=observer.v,
         noise=np.ascontiguousarray(noise), xhat0=observer.xhat0.copy(), gain=gain, t=t,
-        tinv=tinv, u_lo=lo, u_hi=hi,
+        tinv=tinv, u_lo=lo, u_hi=hi, held=observer.readings == "held",
     )  # fmt: skip
     return obs, _loop.make_observer_buffers(n, m, observer.p, substeps)
