@@ -162,3 +162,24 @@ def test_cli_bad_override(tmp_path, capsys) -> None:  # type: ignore[no-untyped-
     assert main(["suspension", "--out", str(tmp_path), "--set", "nonsense"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "NAME=VALUE" in err[0]
+
+
+def test_cli_study_with_the_travel_bound(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``sdw_limit`` (SDW with the travel bound kept by the constraint layer) beside SDW:
+    its violation and infeasible share are reported, and the report compares the two."""
+    out = tmp_path / "s"
+    args = ["suspension", "--out", str(out), "--controller", "sdw", "--controller",
+            "sdw_limit", "--actuator", "limited", "--feedback", "state", "--a", "0.055",
+            "--road-class", "B", "--speed", "20", "--iso-duration", "2"]  # fmt: skip
+    assert main(args) == 0
+    df = pd.read_csv(out / "metrics.csv").set_index(["controller", "road"])
+    bump, iso = "bump_a0.055", "iso_B"
+    assert (
+        df.loc[("sdw_limit", bump), "peak_abs_rattlespace"]
+        < df.loc[("sdw", bump), "peak_abs_rattlespace"]
+    )
+    assert np.isnan(df.loc[("sdw", bump), "travel_violation"])
+    assert df.loc[("sdw_limit", iso), "travel_violation"] == 0.0  # class B: the bound holds
+    assert df.loc[("sdw_limit", bump), "infeasible_fraction"] > 0  # the bump: counted
+    report = (out / "report.md").read_text()
+    assert "The hard travel bound" in report and "peak travel bound (mm)" in report

@@ -41,9 +41,9 @@ def _overrides(pairs: tuple[str, ...]) -> dict[str, float | str]:
     "--controller",
     "controllers",
     multiple=True,
-    default=("passive", "cw", "sdw", "sdw_rh"),
+    default=("passive", "cw", "sdw", "sdw_rh", "sdw_limit"),
     show_default=True,
-    help="passive, cw, sdw or sdw_rh (repeat for several).",
+    help="passive, cw, sdw, sdw_rh or sdw_limit (repeat for several).",
 )
 @click.option(
     "--actuator",

@@ -18,6 +18,7 @@ _STYLE: dict[str, dict[str, Any]] = {
     "cw": {"linestyle": ":", "color": "tab:blue", "label": "CW", "linewidth": 1.8},
     "sdw": {"linestyle": "-", "color": "tab:red", "label": "SDW"},
     "sdw_rh": {"linestyle": "-", "color": "tab:green", "label": "SDW + road holding"},
+    "sdw_limit": {"linestyle": "-.", "color": "tab:purple", "label": "SDW + travel bound"},
 }
 _HISTORY = (
     ("body_acceleration", "body accel. (m/s$^2$)"),
@@ -144,7 +145,7 @@ def _observer(study: SuspensionStudy, path: Path) -> Path | None:
     obs = obs.assign(tag=tags)
     fig = Figure(figsize=(max(7.0, 0.7 * len(order) + 3.0), 4.5), layout="constrained")
     ax = fig.add_subplot()
-    shift = {"cw": -0.2, "sdw": 0.0, "sdw_rh": 0.2}
+    shift = {"cw": -0.3, "sdw": -0.1, "sdw_rh": 0.1, "sdw_limit": 0.3}
     for (name, feedback), sel in obs.groupby(["controller", "feedback"], sort=False):
         x = [pos[t] + shift.get(str(name), 0.0) + (0.06 if feedback != "observer" else 0.0)
              for t in sel["tag"]]  # fmt: skip

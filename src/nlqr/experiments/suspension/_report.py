@@ -52,6 +52,48 @@ def road_holding_rows(study: SuspensionStudy, roads: Sequence[str], speed: float
     return pd.DataFrame(rows)
 
 
+def limit_rows(study: SuspensionStudy) -> pd.DataFrame:
+    """SDW with the travel bound kept by the constraint layer against SDW on every road:
+    one row per (road, speed, actuator), full-state feedback."""
+    df = study.full_state[study.full_state["error"] == ""]
+    rows = []
+    for (road, speed, actuator), sel in df.groupby(["road", "speed", "actuator"], sort=False,
+                                                    dropna=False):  # fmt: skip
+        by = sel.set_index("controller")
+        if not {"sdw", "sdw_limit"} <= set(by.index):
+            continue
+        free, lim = by.loc["sdw"], by.loc["sdw_limit"]
+        rows.append({
+            "road": road, "speed": speed, "actuator": actuator,
+            "peak travel SDW (mm)": 1e3 * free["peak_abs_rattlespace"],
+            "peak travel bound (mm)": 1e3 * lim["peak_abs_rattlespace"],
+            "violation, all stages (mm)": 1e3 * lim["travel_violation"],
+            "infeasible samples": lim["infeasible_fraction"],
+            "Wk SDW": free["wk_rms_accel"], "Wk bound": lim["wk_rms_accel"],
+            "comfort ratio": lim["wk_rms_accel"] / free["wk_rms_accel"],
+            "off road SDW": free["tyre_off_fraction"], "off road bound": lim["tyre_off_fraction"],
+            "peak force bound (N)": lim["peak_abs_force"],
+        })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _limit_lines(study: SuspensionStudy) -> list[str]:
+    table = limit_rows(study)
+    if table.empty:
+        return []
+    held = table["violation, all stages (mm)"] <= 0.0
+    return [
+        f"- **The hard travel bound (`sdw_limit`, the constraint layer, no preview): held at "
+        f"every RK4 stage on {int(held.sum())} of {len(table)} runs.** Where it is not, the "
+        "samples the layer could not keep it are counted (`infeasible samples`, a share); "
+        "the comfort ratio is Wk(bound) / Wk(SDW) on the same car and road "
+        "(docs/bounds.md).",
+        "",
+        table.to_markdown(index=False, floatfmt=".3g"),
+        "",
+    ]
+
+
 def observer_rows(study: SuspensionStudy) -> pd.DataFrame:
     """Each filter run against the same controller, actuator and road with full state:
     one row per run with ``comfort ratio`` = Wk(filter) / Wk(state)."""
@@ -146,7 +188,7 @@ def _checks(study: SuspensionStudy) -> list[str]:
             "",
             rh.to_markdown(index=False, floatfmt=".3g"),
         ]
-    lines += ["", *_observer_lines(study)]
+    lines += ["", *_limit_lines(study), *_observer_lines(study)]
     return lines
 
 
@@ -181,7 +223,8 @@ def write_report(study: SuspensionStudy, figures: Sequence[Path], path: Path) ->
         f"first-order lag tau = {case['tau']:.4g} s (a hydraulic spool valve, about "
         "1/30 s). Controllers: passive, the seed's CW and SDW, and SDW with the road-holding "
         "weight on the dynamic tyre load (and, with the limited actuator, the force-aware "
-        "R). Full-state feedback (`feedback = state`), and, for the SDRE controllers, "
+        "R), and SDW with the hard travel bound kept by the constraint layer. Full-state "
+        "feedback (`feedback = state`), and, for the SDRE controllers, "
         "output feedback through a Kalman-Bucy filter on a body and a wheel accelerometer "
         "and a deflection sensor with noise and bias: the SDRE filter (`observer`) and the "
         "fixed-gain one (`observer-fixed`). Every parameter below can be changed "

@@ -15,11 +15,18 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...controllers import RK4_LIMIT, Controller, Observer, PassiveController, SDREController
+from ...controllers import (
+    RK4_LIMIT,
+    ConstraintLayer,
+    Controller,
+    Observer,
+    PassiveController,
+    SDREController,
+)
 from ...exceptions import InputError
 from ...metrics import actuator_metrics, iso2631_weighted_rms, peak_abs, rms, travel_metrics
 from ...model import KernelCost
-from ...plants import RATTLESPACE_LIMIT, QuarterCar, cw_cost, sdw_cost
+from ...plants import RATTLESPACE_LIMIT, QuarterCar, car_bounds, cw_cost, sdw_cost
 from ...riccati import solve_care
 from ...roads import Bump, ISO8608Road, Road
 from ...simulation import SimulationResult, simulate
@@ -41,9 +48,10 @@ __all__ = [
     "wheel_hop",
 ]
 
-CONTROLLERS = ("passive", "cw", "sdw", "sdw_rh")
-"""Passive, the seed's CW and SDW, and SDW with the road-holding (and, with the limited
-actuator, the force-aware) weights."""
+CONTROLLERS = ("passive", "cw", "sdw", "sdw_rh", "sdw_limit")
+"""Passive, the seed's CW and SDW, SDW with the road-holding (and, with the limited
+actuator, the force-aware) weights, and SDW with the hard travel bound (and the
+actuator's) kept by the constraint layer (:class:`~nlqr.ConstraintLayer`)."""
 
 FEEDBACKS = ("state", "observer", "observer-fixed")
 """Full-state feedback; the SDRE Kalman-Bucy filter (the dual CARE at the estimate at
@@ -82,7 +90,8 @@ def build_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Road]:
                 delta_t=case["delta_t"], r_peak=case["r_peak"] if limited else 0.0,
                 theta_f=case["theta_f"], delta_f=case["delta_f"],
             )  # fmt: skip
-        cost = sdw_cost(car, **shape)
+        bounds = car_bounds(car) if name == "sdw_limit" else None
+        cost = sdw_cost(car, **shape, bounds=bounds)
     road: Road
     if case["road"] == "bump":
         road = Bump(a=float(case["a"]))
@@ -151,10 +160,11 @@ def simulate_case(case: Mapping[str, Any]) -> tuple[QuarterCar, KernelCost, Simu
     car, cost, road = build_case(case)
     rate = float(case["control_rate"])
     observer, substeps = case_observer(car, case)
+    layer = ConstraintLayer() if case["controller"] == "sdw_limit" else None
     controller: Controller = (
         PassiveController(car.n_inputs)
         if case["controller"] == "passive"
-        else SDREController(car, cost, observer=observer)
+        else SDREController(car, cost, observer=observer, constraints=layer)
     )
     res = simulate(
         car, controller, road, t_final=float(case["duration"]), control_rate=rate,
@@ -214,6 +224,12 @@ def case_metrics(
         "wheel_hop_damping": zeta,
         "wheel_hop_frequency": freq,
         "sdre_fallbacks": float(res.fallbacks),
+        "travel_violation": res.bound_violations.get("rattlespace", float("nan")),
+        "infeasible_fraction": (
+            res.infeasible_samples / res.diagnostics["constraint_blend"].size
+            if "constraint_blend" in res.diagnostics
+            else float("nan")
+        ),
         **_estimation_metrics(res),
     }
 
@@ -269,6 +285,8 @@ _M = (
     ("wheel_hop_damping", "", "damping ratio of the wheel hop at the origin"),
     ("wheel_hop_frequency", "Hz", "wheel-hop frequency at the origin"),
     ("sdre_fallbacks", "", "SDRE samples that fell back to the last gain"),
+    ("travel_violation", "m", "largest travel beyond the bound at any RK4 stage (layer)"),
+    ("infeasible_fraction", "", "share of samples the layer could not keep the bound"),
     ("rms_velocity_error", "m/s", "RMS error of the body-velocity estimate (observer runs)"),
     ("rms_deflection_error", "m", "RMS error of the deflection estimate (observer runs)"),
     ("observer_fallbacks", "", "share of samples whose dual CARE kept the last gain"),
@@ -278,7 +296,12 @@ _M = (
 SUSPENSION = FunctionRunner(
     name="suspension",
     parameters=(
-        _choice("controller", "sdw_rh", CONTROLLERS, "passive, CW, SDW, SDW + road holding"),
+        _choice(
+            "controller",
+            "sdw_rh",
+            CONTROLLERS,
+            "passive, CW, SDW, SDW + road holding, SDW + travel bound",
+        ),  # fmt: skip
         _choice(
             "actuator",
             "limited",

@@ -29,7 +29,7 @@ class SuspensionConfig:
 
     Parameters
     ----------
-    controllers : tuple of {"passive", "cw", "sdw", "sdw_rh"}
+    controllers : tuple of {"passive", "cw", "sdw", "sdw_rh", "sdw_limit"}
     actuators : tuple of {"ideal", "limited"}
         The ideal force source, and the 3.5 kN limit with the 1/30 s lag. Both cars
         have the unilateral tyre.
