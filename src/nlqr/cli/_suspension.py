@@ -82,7 +82,7 @@ def _overrides(pairs: tuple[str, ...]) -> dict[str, float | str]:
     "--road-class",
     "road_classes",
     multiple=True,
-    default=("B", "C", "D"),
+    default=("A", "B", "C", "D"),
     show_default=True,
     help="ISO 8608 class (repeat).",
 )

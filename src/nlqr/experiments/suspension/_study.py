@@ -44,7 +44,7 @@ class SuspensionConfig:
     bump_a : tuple of float
         Half-heights of the seed's bumps, m (default its 2 cm and 11 cm bumps).
     road_classes : tuple of str
-        ISO 8608 classes (default B, C, D).
+        ISO 8608 classes (default A, B, C, D).
     speeds : tuple of float
         Forward speeds on the ISO roads, m/s (default 10, 20, 30).
     bump_duration, iso_duration : float
@@ -66,7 +66,7 @@ class SuspensionConfig:
     feedbacks: tuple[Feedback, ...] = ("state", "observer", "observer-fixed")
     observer_actuators: tuple[Actuator, ...] = ("limited",)
     bump_a: tuple[float, ...] = (0.01, 0.055)
-    road_classes: tuple[str, ...] = ("B", "C", "D")
+    road_classes: tuple[str, ...] = ("A", "B", "C", "D")
     speeds: tuple[float, ...] = (10.0, 20.0, 30.0)
     bump_duration: float = 2.0
     iso_duration: float = 10.0
