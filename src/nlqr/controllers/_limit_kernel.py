@@ -6,7 +6,8 @@ calls :func:`limit_input` after the SDRE step, and the Python engine's
 
 The method (Gurriet et al. 2020, "A scalable safety critical control framework for
 nonlinear systems", IEEE Access 8; the blend of Singletary et al. 2019): a candidate
-input u0 is **safe** when the model, with u0 held over the next sample and a stabilizing
+input u0 is **safe** when the plant's own dynamics f (the kernel ``rhs``, its actuator
+limit and tyre included), with u0 held over the next sample and a stabilizing
 *backup* law u_b(x) = clip(-K_b x) after it, keeps every bounded output inside its
 bounds at every RK4 stage over a horizon of ``horizon`` samples. The applied input is
 u(theta) = (1 - theta) u_nom + theta u_b(x) with the least theta in [0, 1] that is safe:
@@ -14,15 +15,16 @@ theta = 0 (the SDRE input unchanged) where it is safe, else the root of the roll
 worst bound margin g(theta), by the Illinois variant of false position on the bracket
 [0, 1] (for a linear model with one active bound g is affine in theta near the root,
 so the first step lands on it). Where even the backup is not safe, the bound of
-lowest priority is dropped and the search repeated, down to none: such samples are
-*infeasible*, counted by the level of priority kept.
+lowest priority is dropped and the search repeated with the backup law of the bounds
+left; where none is safe, the blend whose rollout crosses the first-priority bounds
+latest is applied. Such samples are *infeasible*, counted by the level of priority kept.
 
-What it proves: if the model the rollout integrates is the plant (the design model
-x' = A(x)x + B(x)u + E(x)w of the SDC factorization, with the disturbance the
-controller knows) and the horizon ends where the backup holds the bounds for ever, the
-bounds hold at every sample that was not infeasible, with the rollout's RK4 step. What
-the plant does that the model does not (a unilateral tyre, a road it did not preview)
-is not covered; the run's largest violation is reported (:func:`stage_extremes`).
+What it proves: if the disturbance the rollout assumes is the plant's, the rollout's
+step is the run's and the horizon ends where the backup keeps the bounds for ever, the
+bounds hold at every sample that was not infeasible (the previous sample's rollout is a
+safe candidate at the next). A road it did not preview, a coarser step and the finite
+horizon are not covered; the run's largest violation over every RK4 stage is reported
+(:func:`stage_extremes`).
 """
 
 from __future__ import annotations

@@ -57,7 +57,7 @@ class ConstraintLayer:
 
     ``SDREController(plant, cost, constraints=ConstraintLayer())`` keeps the bounds of
     ``cost`` (:attr:`nlqr.SymbolicCost.bounds`). At each sample the SDRE input is
-    checked by a rollout of the design model over ``horizon`` s: the input held for one
+    checked by a rollout of the plant's own dynamics f over ``horizon`` s: the input held for one
     sample, then the backup law u_b = clip(-K_b x). Where that rollout crosses a bound,
     the input is blended towards u_b(x), by the least amount that makes it safe
     (:mod:`nlqr.controllers._limit_kernel`, which states what this proves). Bounds on
