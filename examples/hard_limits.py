@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 import nlqr
-from nlqr.metrics import iso2631_weighted_rms
+from nlqr.metrics import iso2631_weighted_rms, tyre_load_metrics
 from nlqr.plants import car_bounds, cw_cost, sdw_cost
 from nlqr.studies.audit import ConstrainedSettings, constrained_optimum
 
@@ -31,17 +31,25 @@ T_FINAL = 1.0
 K2 = CAR.kernel_plant().params["k2"]  # N/m, the tyre's stiffness
 
 
+def _tyre(res: nlqr.SimulationResult) -> tuple[float, float]:
+    """The largest loss of tyre load over the static load (> 1: the wheel is off the
+    road) and the time off the road, s (nlqr.metrics.tyre_load_metrics)."""
+    deflection = res.outputs["tyre_deflection"]
+    static = CAR.static_tyre_load
+    off = tyre_load_metrics(deflection, K2, static, res.dt)["time_off_road"]
+    return float(np.max(K2 * deflection / static)), off
+
+
 def _row(name: str, res: nlqr.SimulationResult, bounds: dict) -> dict[str, float | str]:
     out = res.outputs
-    load = K2 * out["tyre_deflection"] / CAR.static_tyre_load  # > 1: the wheel is off
-    dt = res.dt
+    load, off = _tyre(res)
     times = res.diagnostics.get("solve_time", np.array([np.nan]))
     return {
         "controller": name,
         "largest abs rattlespace (mm)": 1e3 * float(np.max(np.abs(out["rattlespace"]))),
         "travel violation (mm)": 1e3 * res.bound_violations.get("rattlespace", np.nan),
-        "largest tyre-load ratio": float(np.max(load)),
-        "time off the road (s)": float(np.count_nonzero(out["contact_force"] <= 0.0) * dt),
+        "largest tyre-load ratio": load,
+        "time off the road (s)": off,
         "peak abs body acceleration (m/s^2)": float(np.max(np.abs(out["body_acceleration"]))),
         "peak abs force (N)": float(np.max(np.abs(out["actuator_force"]))),
         "infeasible samples": res.infeasible_samples,
@@ -148,12 +156,9 @@ def iso_rows(out_dir: Path, duration: float = 6.0) -> pd.DataFrame:
                 row[f"{tag}: Wk comfort (m/s^2)"] = iso2631_weighted_rms(
                     o["body_acceleration"], 1.0 / res.dt
                 )
-                row[f"{tag}: largest tyre-load ratio"] = float(
-                    np.max(K2 * o["tyre_deflection"] / CAR.static_tyre_load)
-                )
-                row[f"{tag}: time off the road (s)"] = float(
-                    np.count_nonzero(o["contact_force"] <= 0.0) * res.dt
-                )
+                load, off = _tyre(res)
+                row[f"{tag}: largest tyre-load ratio"] = load
+                row[f"{tag}: time off the road (s)"] = off
                 row[f"{tag}: peak abs force (N)"] = float(np.max(np.abs(o["actuator_force"])))
                 if layer is not None:
                     row["layer: travel violation (mm)"] = 1e3 * res.bound_violations["rattlespace"]

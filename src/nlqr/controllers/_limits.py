@@ -27,19 +27,21 @@ __all__ = ["ConstraintLayer", "LimitPlan", "no_limits"]
 class LimitPlan(NamedTuple):
     """The layer of one run: its compiled ``records``, the bound name of each of their
     rows (``names``) and the bounds on inputs (``inputs``: name, input index and the
-    output's gain on it), and the cost's ``bounds``."""
+    output's gain on it), the cost's ``bounds`` and the plant's parameter values
+    ``params``, which the rollout's kernels read."""
 
     records: LimitRecords
     names: tuple[str, ...]
     inputs: tuple[tuple[str, int, float], ...]
     bounds: dict[str, tuple[float, float]]
+    params: np.ndarray
 
-    def extremes(self, kern: Any, pp: np.ndarray, xs: np.ndarray, us: np.ndarray,
-                 w_half: np.ndarray, h: float) -> dict[str, tuple[float, float]]:  # fmt: skip
+    def extremes(self, kern: Any, xs: np.ndarray, us: np.ndarray, w_half: np.ndarray,
+                 h: float) -> dict[str, tuple[float, float]]:  # fmt: skip
         """The smallest and largest value of each bounded output over every RK4 stage
         of a run's states ``xs`` and inputs ``us`` (:func:`stage_extremes`)."""
         lim = self.records
-        stage_extremes(kern, pp, lim, xs, us, w_half, h)
+        stage_extremes(kern, self.params, lim, xs, us, w_half, h)
         out: dict[str, tuple[float, float]] = {}
         pairs = [(name, float(lo), float(hi))
                  for name, lo, hi in zip(self.names, lim.zlo, lim.zhi, strict=True)]  # fmt: skip
@@ -234,7 +236,8 @@ class ConstraintLayer:
             tol=self.tol,
             **_scratch(n, m, q, nb),
         )
-        return LimitPlan(records, tuple(row[5] for row in kept), tuple(inputs), cost.bounds)
+        return LimitPlan(records, tuple(row[5] for row in kept), tuple(inputs), cost.bounds,
+                         plant.param_values)  # fmt: skip
 
     def _order(self, bounds: dict[str, tuple[float, float]]) -> list[str]:
         """The bound names, most important first."""

@@ -293,11 +293,9 @@ class SDREController(Controller):
         sample."""
         kern, plan = self._limit_plan()
         lim = plan.records
-        kp = self.plant.kernel_plant()
-        assert kp is not None
         rows = [w] if w_last is None else [w_last, w]
         theta, level = limit_input(
-            kern, kp.param_values, lim, np.ascontiguousarray(x, dtype=np.float64), u,
+            kern, plan.params, lim, np.ascontiguousarray(x, dtype=np.float64), u,
             np.ascontiguousarray(rows, dtype=np.float64), len(rows) - 1, -1,
         )  # fmt: skip
         self._limit_log.append((theta, level < lim.levels))

@@ -271,9 +271,7 @@ def _simulate_python(
     extremes: dict[str, tuple[float, float]] = {}
     if limited is not None:
         kern, plan = limited
-        kp = plant.kernel_plant()
-        assert kp is not None
-        extremes = plan.extremes(kern, kp.param_values, xs, us, w_half, h)
+        extremes = plan.extremes(kern, xs, us, w_half, h)
     return SimulationResult(
         t=np.arange(steps + 1) * h,
         x=xs,
@@ -314,8 +312,9 @@ def _integrate(
         return 0.0 if integrand is None else integrand(x, u)
 
     step = rk4_stepper(stage)
-    sdre = controller if isinstance(controller, SDREController) else None
-    limited = sdre is not None and sdre.constraints is not None
+    layered = controller if isinstance(controller, SDREController) else None
+    if layered is not None and layered.constraints is None:
+        layered = None
     work = np.zeros((RK4_WORK_ROWS, x.size))
     x0, x = x, x.copy()
     J = 0.0
@@ -326,9 +325,9 @@ def _integrate(
             return  # diverged; reported by _raise_if_diverged
         try:
             u[:] = np.asarray(controller(k0 * h, x.copy()), dtype=np.float64).reshape(m)
-            if sdre is not None and limited:
+            if layered is not None:  # the constraint layer, with the disturbance now
                 w_last = w_half[2 * (k0 - substeps)] if s > 0 else None
-                sdre.limit(x, u, w_half[2 * k0], w_last)
+                layered.limit(x, u, w_half[2 * k0], w_last)
         except InputError:  # the model is not finite where the loop ran away to
             _raise_if_ran_away(x, x0, k0 * h)
             raise
@@ -559,8 +558,9 @@ def _simulate_compiled(
         disturbance, q, samples, period, sdre.preview, sdre.preview_noise, sdre.preview_seed
     )  # fmt: skip
     if sdre is not None and sdre.constraints is not None and sdre.preview is None:
-        # the layer's rollout holds the current disturbance (a preview of 0 s)
-        w_preview = _disturbance(disturbance, np.arange(samples + 1) * period, q)
+        # the layer's rollout reads the current disturbance: w at the sample times, the
+        # rows of w_half the Python engine reads too
+        w_preview = np.ascontiguousarray(w_half[:: 2 * substeps])
     gain = np.zeros((m, n))
     mode = _loop.ControlMode.SDRE
     if isinstance(controller, PassiveController):
@@ -637,7 +637,7 @@ def _simulate_compiled(
     if plan is not None:
         diagnostics["constraint_blend"] = out.blend
         diagnostics["constraint_infeasible"] = out.kept < lim.levels
-        extremes = plan.extremes(loop.args[0], kp.param_values, out.x, out.u, w_half, h)
+        extremes = plan.extremes(loop.args[0], out.x, out.u, w_half, h)
     if mode == _loop.ControlMode.SDRE:
         _report_fallbacks(out.fallback, on_fallback)
     else:
