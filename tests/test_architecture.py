@@ -94,9 +94,6 @@ TODO_LEAD: set[str] = {
     "params nlqr.controllers._kernel.sdre_solve_sampled",
     "params nlqr.controllers._kernel.preview_feedforward",
     "params nlqr.controllers._kernel.preview_feedforward_sampled",
-    "params nlqr.simulation._loop._predict",
-    "params nlqr.simulation._loop._refreeze_midpoint",
-    "params nlqr.simulation._loop._refreeze_trapezoid",
     "params nlqr.simulation._loop._observer_rhs",
     "params nlqr.simulation._loop._observer_sample",
 }

@@ -84,7 +84,7 @@ class LimitRecords(NamedTuple):
     zhi: np.ndarray  # (nb,) the largest
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(nogil=True, error_model="numpy")
 def _output(lim, i, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Bounded output ``i`` at (x, u): c_i x + d_i u."""
     z = 0.0
@@ -95,7 +95,7 @@ def _output(lim, i, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover -
     return z
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(nogil=True, error_model="numpy")
 def _track(lim, level, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Raise ``lim.worst[0]`` to the largest scaled crossing at (x, u) of the bounds kept
     at ``level``; a non-finite state is an infinite crossing."""
@@ -123,7 +123,7 @@ def _model_stage(ctx, stage, t, x, out):  # type: ignore[no-untyped-def]  # prag
 _model_step = compiled_rk4_stepper(_model_stage)
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(nogil=True, error_model="numpy")
 def _backup_into(lim, level, x, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """u <- clip(-K_b x, u_lo, u_hi), with the backup law of the bounds kept at
     ``level``."""
@@ -217,7 +217,7 @@ def limit_input(kern, pp, lim, x, u, w_preview, s, preview_steps):  # type: igno
             break
         level -= 1  # give up the bounds of the lowest priority left
     if level == 0:
-        _backup_into(lim, 1, x, lim.ub)
+        _backup_into(lim, level + 1, x, lim.ub)  # level 1, as a run-time value (see below)
         return _latest_crossing(kern, pp, lim, x, u, known), 0
     lo, hi, glo, ghi = 0.0, 1.0, g0, g1
     side = 0
@@ -253,10 +253,12 @@ def _latest_crossing(kern, pp, lim, x, u, known):  # type: ignore[no-untyped-def
     are given up first, by ranking the candidates on the highest-priority bounds
     alone."""
     best, best_t = 0.0, -1.0
+    # level 1 as a run-time value: a literal 1 would make numba compile _margin again
+    first = min(lim.levels, 1)
     for k in range(9):
         theta = k / 8.0
         _blend_into(lim, theta, u)
-        _margin(kern, pp, lim, x, u, known, 1)
+        _margin(kern, pp, lim, x, u, known, first)
         t = lim.first[0]
         if t >= best_t:
             best, best_t = theta, t

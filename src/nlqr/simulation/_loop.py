@@ -502,8 +502,7 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
                 extrapolate_guess(buf.p, buf.p_old, buf.p_older, streak)
             averaged = False  # the trapezoid: the hold predicted with the last good gain
             if trapezoid and have_last:
-                averaged = _hold_average(kern, problem, settings, buf, xc, s, s * sub * h,
-                                         buf.k_last)  # fmt: skip
+                averaged = _hold_average(kern, problem, settings, buf, xc, s, buf.k_last)
             if sampled:
                 status, detail, it, res, used = sdre_solve_sampled(
                     buf.a, buf.b, buf.q, buf.nm, buf.r, sub * h, settings.tol,
@@ -517,16 +516,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
             if status == _sign.INVALID_INPUT:
                 return LoopStop.INPUT_FAULT, s, detail
             out.warm[s] = used
-            if status == _sign.OK and midpoint:
-                status, it, res = _refreeze_midpoint(
-                    kern, problem, settings, buf, xc, s, s * sub * h, it, res
-                )
-            if status == _sign.OK and trapezoid and not averaged:
-                # no gain to predict with yet (the first sample, or the last prediction
-                # failed): predict with this sample's, and solve again
-                status, it, res = _refreeze_trapezoid(
-                    kern, problem, settings, buf, xc, s, s * sub * h, it, res
-                )
+            if status == _sign.OK and (midpoint or (trapezoid and not averaged)):
+                # the trapezoid without an earlier gain to predict the hold with (the
+                # first sample, or the last prediction failed): predict with this
+                # sample's, and solve again
+                status, it, res = _refreeze(kern, problem, settings, buf, xc, s, it, res)
             if status == _sign.OK:
                 buf.k_last[:, :] = buf.k
                 have_last = True
@@ -593,12 +587,12 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
     return LoopStop.COMPLETED, samples, 0
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def _predict(kern, problem, settings, buf, x, s, t, k, span):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The state ``span`` s ahead of ``x`` into ``buf.xm``, by one RK4 step of the
-    plant's own right-hand side with the control u0 = -k x held and the disturbance the
-    controller knows (the previewed one at sample ``s``, or zero). Returns whether it is
-    finite."""
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _predict(kern, problem, settings, buf, x, s, k, span):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The state ``span`` s ahead of ``x`` at sample ``s`` into ``buf.xm``, by one RK4 step
+    of the plant's own right-hand side with the control u0 = -k x held and the
+    disturbance the controller knows (the previewed one at sample ``s``, or zero).
+    Returns whether it is finite."""
     n = x.shape[0]
     m = buf.u.shape[0]
     xm, wm, u0 = buf.xm, buf.wm, buf.u0
@@ -611,6 +605,7 @@ def _predict(kern, problem, settings, buf, x, s, t, k, span):  # type: ignore[no
         u0[i] = acc
     for i in range(n):
         xm[i] = x[i]
+    t = s * settings.substeps * settings.h
     _predicted_step((kern, problem.pp, u0, wm), t, span, xm, buf.rk)
     for i in range(n):
         if not np.isfinite(xm[i]):
@@ -618,36 +613,52 @@ def _predict(kern, problem, settings, buf, x, s, t, k, span):  # type: ignore[no
     return True
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def _refreeze_midpoint(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Re-solve the sampled-data design with the model frozen half a hold ahead.
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _refreeze(kern, problem, settings, buf, x, s, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Re-solve the sampled-data design with the model frozen where the hold spends its
+    time, warm-started from this sample's first solution; ``(status, iterations,
+    residual)`` of the two solves together (a failed re-solve is a failed sample).
+    ``x`` is the state the controller sees (the observer's estimate, where there is
+    one), ``s`` the sample.
 
-    The state half a hold ahead is predicted (:func:`_predict`) with this sample's first
-    control u0 = -K x. The model and weights are frozen there, and the DARE is re-solved,
-    warm-started from the first solution. The resulting gain is applied to the measured
-    state, so the design sees the model the hold actually spends its time in; on the
-    quarter car's cubic damper that matters when the strut velocity changes within 1 ms.
-    Returns ``(status, iterations, residual)`` of the two solves together; a failed
-    re-solve is a failed sample. ``x`` is the state the controller sees (the observer's
-    estimate, where there is one).
+    * The midpoint design: the state half a hold ahead is predicted (:func:`_predict`)
+      with this sample's first control u0 = -K x, and the model and weights are frozen
+      there. On the quarter car's cubic damper that matters when the strut velocity
+      changes within 1 ms.
+    * The trapezoid design, where no earlier gain predicts the hold (the first sample,
+      or the last prediction failed): the model averaged over the hold predicted with
+      this sample's gain (:func:`_hold_average`; the model at ``x`` is in ``buf.a`` ...
+      ``buf.r``).
+
+    The resulting gain is applied to the state the controller sees. Compiled as a
+    function of its own, not inlined into :func:`closed_loop`, as are the other paths
+    most runs do not take: LLVM's time on the loop's one function grows faster than its
+    size, and a fresh machine's first run paid for it.
     """
-    period = settings.substeps * settings.h
-    if not _predict(kern, problem, settings, buf, x, s, t, buf.k, 0.5 * period):
+    if settings.design == Design.SAMPLED_MIDPOINT:
+        period = settings.substeps * settings.h
+        if not _predict(kern, problem, settings, buf, x, s, buf.k, 0.5 * period):
+            return _sign.NOT_CONVERGED, it, res
+        call_sdc(kern, buf.xm, problem.pp, buf.a, buf.b)
+        if call_weights(kern, buf.xm, problem.pp, problem.cp, buf.a, buf.b, buf.q, buf.nm,
+                        buf.r) != 0:  # fmt: skip
+            return _sign.NOT_CONVERGED, it, res
+    elif not _hold_average(kern, problem, settings, buf, x, s, buf.k):
         return _sign.NOT_CONVERGED, it, res
-    call_sdc(kern, buf.xm, problem.pp, buf.a, buf.b)
-    if call_weights(kern, buf.xm, problem.pp, problem.cp, buf.a, buf.b, buf.q, buf.nm,
-                    buf.r) != 0:  # fmt: skip
-        return _sign.NOT_CONVERGED, it, res
-    return _resolve_sampled(settings, buf, it)
+    status, _, it2, res2, _ = sdre_solve_sampled(
+        buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
+        settings.max_iter, settings.res_tol, True, buf.dws, buf.p, buf.k,
+    )  # fmt: skip
+    return status, it + it2, res2
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def _hold_average(kern, problem, settings, buf, x, s, t, k):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _hold_average(kern, problem, settings, buf, x, s, k):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The trapezoid design's model: A, B, Q, N, R averaged over the hold's two ends.
 
-    ``buf.a`` ... ``buf.r`` hold the model at ``x`` (the sample's state); the state one
-    hold ahead is predicted (:func:`_predict`) with u0 = -k x, and the model there is
-    averaged with it, (M(x) + M(x ahead)) / 2, into ``buf.a`` ... ``buf.r``: the
+    ``buf.a`` ... ``buf.r`` hold the model at ``x`` (sample ``s``'s state); the state
+    one hold ahead is predicted (:func:`_predict`) with u0 = -k x, and the model there
+    is averaged with it, (M(x) + M(x ahead)) / 2, into ``buf.a`` ... ``buf.r``: the
     trapezoid rule for the model the hold passes through, where the midpoint design
     takes the midpoint rule. On the quarter car's cubic damper the midpoint rule
     misses the optimum by 7.9 % from the hardest state of the 11 cm bump, the trapezoid
@@ -655,7 +666,7 @@ def _hold_average(kern, problem, settings, buf, x, s, t, k):  # type: ignore[no-
     when the prediction is not finite or a weight there is faulty.
     """
     period = settings.substeps * settings.h
-    if not _predict(kern, problem, settings, buf, x, s, t, k, period):
+    if not _predict(kern, problem, settings, buf, x, s, k, period):
         return False
     buf.a0[:, :] = buf.a
     buf.b0[:, :] = buf.b
@@ -682,30 +693,7 @@ def _average_into(out, own, ok):  # type: ignore[no-untyped-def]  # pragma: no c
             out[i, j] = 0.5 * (own[i, j] + out[i, j]) if ok else own[i, j]
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def _refreeze_trapezoid(kern, problem, settings, buf, x, s, t, it, res):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The trapezoid design where no earlier gain predicts the hold: average the model
-    over the hold predicted with this sample's gain (:func:`_hold_average`; the model at
-    ``x`` is in ``buf.a`` ... ``buf.r``) and re-solve, warm-started from the first
-    solution. Returns ``(status, iterations, residual)`` of the two solves together."""
-    if not _hold_average(kern, problem, settings, buf, x, s, t, buf.k):
-        return _sign.NOT_CONVERGED, it, res
-    return _resolve_sampled(settings, buf, it)
-
-
-@nb.njit(nogil=True, error_model="numpy", inline="always")
-def _resolve_sampled(settings, buf, it):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Solve the sampled-data design again for the model now in ``buf.a`` ... ``buf.r``,
-    warm-started from this sample's first solution; ``(status, iterations, residual)``,
-    the iterations of both solves together."""
-    status, _, it2, res2, _ = sdre_solve_sampled(
-        buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
-        settings.max_iter, settings.res_tol, True, buf.dws, buf.p, buf.k,
-    )  # fmt: skip
-    return status, it + it2, res2
-
-
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """L = P C' V^-1 from the dual CARE at the estimate (A(xh) in ``a``), solved in the
     coordinates x = T z: A_z = T^-1 A T, C_z = C T, and L = T L_z. Warm-started
@@ -747,7 +735,7 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
     if settings.warm and ob.solved[0]:
         if ob.chord.lu.shape[0] > 0:
             status, _, _ = _sign.care_chord_into(
-                ob.at, ob.ct, obs.w, obs.v, ob.zn, False, CHORD_TARGET, settings.res_tol,
+                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, CHORD_TARGET, settings.res_tol,
                 CHORD_STEPS, ob.ws, ob.chord, ob.po, ob.kt,
             )  # fmt: skip
         else:
@@ -801,7 +789,7 @@ def _lyapunov_certificate(ob):  # type: ignore[no-untyped-def]  # pragma: no cov
     return _dense.cholesky(pp, ob.sq) and _dense.cholesky(m, ob.sq)
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(nogil=True, error_model="numpy")
 def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The filter's xh' at estimate ``z``, with the reading of the true plant at ``xs``
     whose derivative is ``dx``: A(z) z + B(z) u + L (y - M_a (A(z) z + B(z) u) - M_x z)."""
@@ -828,7 +816,7 @@ def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-u
         out[i] += acc
 
 
-@nb.njit(nogil=True, error_model="numpy", inline="always")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _observer_sample(kern, pp, obs, ob, u, s, sub, h, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The filter over sample ``s``: ``sub`` RK4 steps of h, in the same stages as the
     plant's (:func:`_plant_stage_recorded`), each stage's reading from the plant's state

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from ..controllers import Controller, LQRController, PassiveController, SDREController
+from ..controllers.kernels import sdre_solve, sdre_solve_sampled
 from ..controllers.limits import no_limits
 from ..exceptions import InputError, NLQRWarning, RiccatiError, SimulationError
 from ..integrate import RK4_WORK_ROWS, rk4_stepper
@@ -27,7 +28,9 @@ from ..riccati.kernels import (
     DEFAULT_MAX_ITER,
     DEFAULT_RESIDUAL_TOL,
     DEFAULT_TOL,
+    dare,
     input_fault_message,
+    sign,
 )
 from ..roads import Road
 from . import _loop
@@ -370,19 +373,55 @@ def _tail_cost(
     A, B = plant.A(x), plant.B(x)
     Q, N, R = cost.matrices(x, A, B)
     if active:
-        try:
-            if period is None:
-                P = solve_care(A, B, Q, R, N).P
-            else:
-                Phi, Gam, Qd, Nd, Rd = discretize_lq(A, B, Q, R, N, period=period)
-                P = solve_dare(Phi, Gam, Qd, Rd, Nd).P
-        except RiccatiError:
-            return float("nan")
+        P = _frozen_riccati(A, B, Q, N, R, period)
+        if P is None:
+            try:
+                if period is None:
+                    P = solve_care(A, B, Q, R, N).P
+                else:
+                    Phi, Gam, Qd, Nd, Rd = discretize_lq(A, B, Q, R, N, period=period)
+                    P = solve_dare(Phi, Gam, Qd, Rd, Nd).P
+            except RiccatiError:
+                return float("nan")
     else:
         if not np.all(np.linalg.eigvals(A).real < 0):
             return float("inf") if float(x @ Q @ x) > 0 else 0.0
         P = scipy.linalg.solve_continuous_lyapunov(A.T, -Q)
     return float(x @ P @ x)
+
+
+def _frozen_riccati(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    N: np.ndarray | None,
+    R: np.ndarray,
+    period: float | None,
+) -> np.ndarray | None:
+    """P of the frozen problem by the SDRE step's own compiled solve (the controller's
+    cold solve: sign method, residual check and Hurwitz certificate; for a sampled
+    design, Van Loan and the DARE by doubling), or None where it has no answer (the
+    caller then asks :func:`~nlqr.solve_care` / :func:`~nlqr.solve_dare`, with their
+    balanced fallbacks). The SDRE step is compiled for every run already; the public
+    solvers' forward-error bound would be one more compile, of about 25 s, on a fresh
+    machine's first run, for a P that the bound does not change."""
+    n, m = B.shape
+    a, b, q, r = (np.ascontiguousarray(v, dtype=float) for v in (A, B, Q, R))
+    nm = np.zeros((n, m)) if N is None else np.ascontiguousarray(N, dtype=float)
+    p, k = np.zeros((n, n)), np.zeros((m, n))
+    if period is None:
+        ws, acl = sign.make_workspace(n, m), np.empty((n, n))
+        status = sdre_solve(
+            a, b, q, nm, r, DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL, False, ws, acl,
+            p, k,
+        )[0]  # fmt: skip
+    else:
+        dws = dare.make_dare_workspace(n, m)
+        status = sdre_solve_sampled(
+            a, b, q, nm, r, float(period), DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL,
+            False, dws, p, k,
+        )[0]  # fmt: skip
+    return p if status == sign.OK else None
 
 
 def _check_on_fallback(on_fallback: str) -> None:
