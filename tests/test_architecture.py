@@ -87,17 +87,6 @@ KERNELS_WITH_MANY_PARAMETERS: dict[str, str] = {
     "signature of the cost's weights kernel, one pointer an argument",
 }
 
-TODO_LEAD: set[str] = {
-    # The lead's areas (simulation/, controllers/), under rework into named records
-    # (issue 23): to be emptied at merge.
-    "params nlqr.controllers._kernel.sdre_solve",
-    "params nlqr.controllers._kernel.sdre_solve_sampled",
-    "params nlqr.controllers._kernel.preview_feedforward",
-    "params nlqr.controllers._kernel.preview_feedforward_sampled",
-    "params nlqr.simulation._loop._observer_rhs",
-    "params nlqr.simulation._loop._observer_sample",
-}
-
 
 @dataclass(frozen=True)
 class Import:
@@ -307,7 +296,7 @@ def _many_parameters() -> tuple[frozenset[str], frozenset[str]]:
 
 
 def _report(found: frozenset[str]) -> list[str]:
-    return sorted(found - TODO_LEAD)
+    return sorted(found)
 
 
 def test_no_import_cycle_at_module_level():
@@ -330,12 +319,6 @@ def test_no_function_takes_more_than_8_positional_parameters():
     found, stale = _many_parameters()
     assert _report(found) == []
     assert stale == set(), "listed kernels that are gone or no longer over the limit"
-
-
-def test_the_todo_sets_name_only_current_violations():
-    """A fixed violation leaves the TODO sets (so that they only shrink)."""
-    current = _cycles(toplevel_only=False) | _upward() | _private() | _many_parameters()[0]
-    assert sorted(TODO_LEAD - current) == []
 
 
 def test_the_checks_see_what_they_check():

@@ -24,7 +24,10 @@ from ..riccati.kernels import dense as _dense
 from ..riccati.kernels import sign as _sign
 
 __all__ = [
+    "FrozenLQ",
+    "PreviewWindow",
     "PreviewWorkspace",
+    "SolveOptions",
     "extrapolate_guess",
     "make_preview_workspace",
     "preview_feedforward",
@@ -32,6 +35,39 @@ __all__ = [
     "sdre_solve",
     "sdre_solve_sampled",
 ]
+
+
+class FrozenLQ(NamedTuple):
+    """One sample's frozen LQ problem, the arrays the SDRE step solves: A(x) ``a``
+    (n, n), B(x) ``b`` (n, m), Q(x) ``q`` (n, n), N(x) ``nm`` (n, m) (zeros for no
+    cross term) and R(x) ``r`` (m, m)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    q: np.ndarray
+    nm: np.ndarray
+    r: np.ndarray
+
+
+class SolveOptions(NamedTuple):
+    """The SDRE solve's stops: ``tol``, the sign iteration's on the relative change of
+    its iterate; ``max_iter``, its largest number of iterations; ``res_tol``, the
+    residual check's."""
+
+    tol: float
+    max_iter: int
+    res_tol: float
+
+
+class PreviewWindow(NamedTuple):
+    """The disturbance the controller knows at a sample: ``w`` (rows, q), one row a
+    sample, the row ``start`` this sample's, and ``steps`` rows after it previewed (the
+    last one held beyond them)."""
+
+    w: np.ndarray
+    start: int
+    steps: int
+
 
 WARM_NEWTON_STEPS = 3
 """Largest number of Newton-Kleinman steps of a warm start before the cold solve (above
@@ -68,8 +104,10 @@ def extrapolate_guess(p, p_old, p_older, streak):  # type: ignore[no-untyped-def
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def sdre_solve(a, b, q, nm, r, tol, max_iter, res_tol, warm, ws, acl, p, k):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """One SDRE solve: ``(status, detail, iterations or Newton steps, residual, warm_used)``.
+def sdre_solve(lq, opts, warm, ws, acl, p, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """One SDRE solve of ``lq`` (:class:`FrozenLQ`) with the stops ``opts``
+    (:class:`SolveOptions`): ``(status, detail, iterations or Newton steps, residual,
+    warm_used)``; P into ``p`` (n, n), K into ``k`` (m, n), A - BK into ``acl`` (n, n).
 
     With ``warm`` (``p`` holds the guess) it tries up to :data:`WARM_CHORD_STEPS` chord
     steps (up to KRONECKER_MAX_N states; above, :data:`WARM_NEWTON_STEPS`
@@ -79,6 +117,8 @@ def sdre_solve(a, b, q, nm, r, tol, max_iter, res_tol, warm, ws, acl, p, k):  # 
     ``detail`` is the input-fault code of :func:`nlqr.riccati._sign.input_fault` when
     the status is INVALID_INPUT.
     """
+    a, b, q, nm, r = lq
+    tol, max_iter, res_tol = opts
     if warm:
         if ws.chord.lu.shape[0] > 0:
             status, steps, res = _sign.care_chord_into(
@@ -98,8 +138,9 @@ def sdre_solve(a, b, q, nm, r, tol, max_iter, res_tol, warm, ws, acl, p, k):  # 
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def sdre_solve_sampled(a, b, q, nm, r, period, tol, max_iter, res_tol, warm, dws, p, k):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """One sampled-data SDRE solve, the same record as :func:`sdre_solve`.
+def sdre_solve_sampled(lq, period, opts, warm, dws, p, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """One sampled-data SDRE solve of ``lq`` for a hold of ``period`` s, the same
+    arguments and record as :func:`sdre_solve`.
 
     The frozen (A(x), B(x)) and the weights are discretized exactly for a zero-order
     hold of ``period`` s (Van Loan), and the DARE is solved by doubling
@@ -108,6 +149,8 @@ def sdre_solve_sampled(a, b, q, nm, r, period, tol, max_iter, res_tol, warm, dws
     up to :data:`WARM_NEWTON_STEPS` Newton-Hewer steps are tried first, accepted only
     with the residual check and the Schur certificate.
     """
+    a, b, q, nm, r = lq
+    tol, max_iter, res_tol = opts
     detail = _sign.input_fault(a, b, q, r, nm, True)
     if detail != 0:
         return _sign.INVALID_INPUT, detail, 0, np.inf, False
@@ -184,7 +227,7 @@ def _apply_adjoint(b, lt, zeta, pws, u):  # type: ignore[no-untyped-def]  # prag
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def preview_feedforward(a, b, r, p, k, e, w_prev, start, steps, period, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+def preview_feedforward(lq, e, p, k, window, period, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
     r"""Subtract the LQ preview feed-forward of the disturbance from ``u`` (m,).
 
     For x' = Ax + Bu + Ew with the disturbance known over the next ``steps`` samples of
@@ -201,10 +244,14 @@ def preview_feedforward(a, b, r, p, k, e, w_prev, start, steps, period, pws, u):
     linear preview control of active vehicle suspension", Vehicle System Dynamics
     21(1), 1992, doi:10.1080/00423119208969002). The integral is the trapezoid rule on
     the sample grid, summed by Horner's scheme with exp(A_cl' T), from the frozen
-    A(x), B(x), P(x) of this sample. ``steps = 0`` is the current disturbance, held.
-    ``w_prev[start + j]`` (q,) is the previewed disturbance j samples ahead. Returns
-    False when a factorization fails (then ``u`` is unchanged).
+    A(x), B(x), P(x) of this sample (``lq``, :class:`FrozenLQ`; E(x) ``e`` (n, q), P
+    ``p``, K ``k``). ``window`` (:class:`PreviewWindow`): ``w[start + j]`` (q,) is the
+    previewed disturbance j samples of ``period`` s ahead, for j up to ``steps`` (0:
+    the current disturbance, held). Returns False when a factorization fails (then
+    ``u`` is unchanged).
     """
+    a, b, r = lq.a, lq.b, lq.r
+    w_prev, start, steps = window
     n, m = b.shape
     q = e.shape[1]
     lu, acl_t = pws.lu, pws.acl_t
@@ -259,7 +306,7 @@ def _road_over_hold(w_prev, j, last, period, zeta):  # type: ignore[no-untyped-d
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def preview_feedforward_sampled(a, b, q, nm, r, e, p, k, w_prev, start, steps, period, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+def preview_feedforward_sampled(lq, e, p, k, window, period, pws, u):  # type: ignore[no-untyped-def]  # pragma: no cover
     r"""The exact discrete-time preview feed-forward of the sampled-data design, into ``u``.
 
     The road is modelled over each hold as linear between the previewed samples,
@@ -293,9 +340,11 @@ def preview_feedforward_sampled(a, b, q, nm, r, e, p, k, w_prev, start, steps, p
     IEEE TAC 23(3), 1978, doi:10.1109/TAC.1978.1101743, for the discretization). It is
     the optimum of the frozen linear problem for the held control, the road linear
     between samples, and a cost that does not depend on the road directly. ``steps = 0``
-    is the current road, held. Returns False when a factorization fails (then ``u`` is
-    unchanged).
+    is the current road, held. The arguments are :func:`preview_feedforward`'s.
+    Returns False when a factorization fails (then ``u`` is unchanged).
     """
+    a, b, q, nm, r = lq
+    w_prev, start, steps = window
     n, m = b.shape
     nq = e.shape[1]
     aa, ba, qa, na_ = pws.a_aug, pws.b_aug, pws.q_aug, pws.n_aug

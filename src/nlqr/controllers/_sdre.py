@@ -21,7 +21,14 @@ from ..riccati.kernels import (
 from ..riccati.kernels import dare as _dare
 from ..riccati.kernels import sign as _sign
 from ._base import Controller
-from ._kernel import empty_history, extrapolate_guess, sdre_solve, sdre_solve_sampled
+from ._kernel import (
+    FrozenLQ,
+    SolveOptions,
+    empty_history,
+    extrapolate_guess,
+    sdre_solve,
+    sdre_solve_sampled,
+)
 from ._limit_kernel import limit_input
 from ._limits import ConstraintLayer, LimitPlan
 from ._observer import Observer
@@ -246,6 +253,8 @@ class SDREController(Controller):
             extrapolate_guess(p, p_old, p_older, streak)
         k, acl = np.zeros((m, n)), np.zeros((n, n))
         a, b, q, nm, r = (np.ascontiguousarray(v, dtype=np.float64) for v in (A, B, Q, N, R))
+        lq = FrozenLQ(a, b, q, nm, r)
+        opts = SolveOptions(DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL)
         if self._dws is not None:
             if self.control_rate is None:
                 raise InputError(
@@ -253,14 +262,10 @@ class SDREController(Controller):
                     "pass it here or run the controller with nlqr.simulate"
                 )
             status, detail, it, res, used = sdre_solve_sampled(
-                a, b, q, nm, r, 1.0 / self.control_rate, DEFAULT_TOL, DEFAULT_MAX_ITER,
-                DEFAULT_RESIDUAL_TOL, warm, self._dws, p, k,
-            )  # fmt: skip
+                lq, 1.0 / self.control_rate, opts, warm, self._dws, p, k
+            )
         else:
-            status, detail, it, res, used = sdre_solve(
-                a, b, q, nm, r, DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL, warm, ws,
-                acl, p, k,
-            )  # fmt: skip
+            status, detail, it, res, used = sdre_solve(lq, opts, warm, ws, acl, p, k)
         if status == _sign.INVALID_INPUT:
             raise InputError(input_fault_message(detail, {"A": a, "B": b, "Q": q, "R": r, "N": nm}))
         if status != _sign.OK:

@@ -41,6 +41,9 @@ import numpy as np
 
 from ..controllers.kernels import (
     WARM_NEWTON_STEPS,
+    FrozenLQ,
+    PreviewWindow,
+    SolveOptions,
     extrapolate_guess,
     limit_input,
     make_preview_workspace,
@@ -431,7 +434,7 @@ def _observer_stage(ctx, stage, t, z, out):  # type: ignore[no-untyped-def]  # p
     instant's (row 0) at every stage."""
     kern, pp, obs, ob, uf, s, row = ctx
     r = 0 if obs.held else row + stage
-    _observer_rhs(kern, pp, obs, ob, z, uf, ob.sd[r], ob.sx[r], s, out)
+    _observer_rhs((kern, pp), obs, ob, z, uf, (ob.sd[r], ob.sx[r]), s, out)
     return 0.0
 
 
@@ -457,6 +460,13 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
     :func:`~nlqr.model.abi.kernel_fault`, with the record in ``kern.fault``). A sample
     whose CARE has no usable solution is not a stop: it holds the last good gain and is
     marked in ``fallback``.
+
+    The paths most runs do not take (:func:`_hold_average`, :func:`_refreeze`, the
+    observer's :func:`_observer_gain` and :func:`_observer_sample`, the constraint
+    layer) are functions of their own, called, not inlined: LLVM's time on one function
+    grows faster than its size, and inlined they made this function's compile most of a
+    fresh machine's first run (docs/measurements.md). The SDRE solve and the plant's
+    RK4 step, at every sample, are inlined.
     """
     n = buf.x.shape[0]
     m = buf.u.shape[0]
@@ -465,6 +475,8 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
     samples = out.iterations.shape[0]
     x, u = buf.x, buf.u
     pp, cp = problem.pp, problem.cp
+    lq = FrozenLQ(buf.a, buf.b, buf.q, buf.nm, buf.r)  # each sample's, written in place
+    opts = SolveOptions(settings.tol, settings.max_iter, settings.res_tol)
     sdre = settings.control == ControlMode.SDRE
     sampled = settings.design != Design.CONTINUOUS
     midpoint = settings.design == Design.SAMPLED_MIDPOINT
@@ -505,14 +517,12 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
                 averaged = _hold_average(kern, problem, settings, buf, xc, s, buf.k_last)
             if sampled:
                 status, detail, it, res, used = sdre_solve_sampled(
-                    buf.a, buf.b, buf.q, buf.nm, buf.r, sub * h, settings.tol,
-                    settings.max_iter, settings.res_tol, warm, buf.dws, buf.p, buf.k,
-                )  # fmt: skip
+                    lq, sub * h, opts, warm, buf.dws, buf.p, buf.k
+                )
             else:
                 status, detail, it, res, used = sdre_solve(
-                    buf.a, buf.b, buf.q, buf.nm, buf.r, settings.tol, settings.max_iter,
-                    settings.res_tol, warm, buf.ws, buf.acl, buf.p, buf.k,
-                )  # fmt: skip
+                    lq, opts, warm, buf.ws, buf.acl, buf.p, buf.k
+                )
             if status == _sign.INVALID_INPUT:
                 return LoopStop.INPUT_FAULT, s, detail
             out.warm[s] = used
@@ -542,16 +552,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
                 u[i] = acc
         if sdre and settings.preview and status == _sign.OK:
             call_dist(kern, xc, pp, buf.e)
+            window = PreviewWindow(problem.w_preview, s, settings.preview_steps)
             if sampled:
-                preview_feedforward_sampled(
-                    buf.a, buf.b, buf.q, buf.nm, buf.r, buf.e, buf.p, buf.k,
-                    problem.w_preview, s, settings.preview_steps, sub * h, buf.pws, u,
-                )  # fmt: skip
+                preview_feedforward_sampled(lq, buf.e, buf.p, buf.k, window, sub * h, buf.pws, u)
             else:
-                preview_feedforward(
-                    buf.a, buf.b, buf.r, buf.p, buf.k, buf.e, problem.w_preview, s,
-                    settings.preview_steps, sub * h, buf.pws, u,
-                )  # fmt: skip
+                preview_feedforward(lq, buf.e, buf.p, buf.k, window, sub * h, buf.pws, u)
         if lim.active:
             steps = settings.preview_steps if settings.preview else -1
             theta, level = limit_input(kern, pp, lim, xc, u, problem.w_preview, s, steps)
@@ -578,7 +583,7 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
                 call_sdc(kern, xc, pp, buf.a, buf.b)
             if obs.mode == ObserverMode.SDRE:
                 out.obs_fallback[s] = not _observer_gain(obs, ob, buf.a, settings)
-            _observer_sample(kern, pp, obs, ob, u, s, sub, h, out)
+            _observer_sample(kern, pp, obs, ob, u, s, settings, out)
             if settings.timed:
                 out.obs_time[s] = monotonic(ob.tb) - t_obs
         if kernel_fault(kern) != 0:
@@ -630,10 +635,7 @@ def _refreeze(kern, problem, settings, buf, x, s, it, res):  # type: ignore[no-u
       this sample's gain (:func:`_hold_average`; the model at ``x`` is in ``buf.a`` ...
       ``buf.r``).
 
-    The resulting gain is applied to the state the controller sees. Compiled as a
-    function of its own, not inlined into :func:`closed_loop`, as are the other paths
-    most runs do not take: LLVM's time on the loop's one function grows faster than its
-    size, and a fresh machine's first run paid for it.
+    The resulting gain is applied to the state the controller sees.
     """
     if settings.design == Design.SAMPLED_MIDPOINT:
         period = settings.substeps * settings.h
@@ -646,8 +648,9 @@ def _refreeze(kern, problem, settings, buf, x, s, it, res):  # type: ignore[no-u
     elif not _hold_average(kern, problem, settings, buf, x, s, buf.k):
         return _sign.NOT_CONVERGED, it, res
     status, _, it2, res2, _ = sdre_solve_sampled(
-        buf.a, buf.b, buf.q, buf.nm, buf.r, settings.substeps * settings.h, settings.tol,
-        settings.max_iter, settings.res_tol, True, buf.dws, buf.p, buf.k,
+        FrozenLQ(buf.a, buf.b, buf.q, buf.nm, buf.r), settings.substeps * settings.h,
+        SolveOptions(settings.tol, settings.max_iter, settings.res_tol), True, buf.dws, buf.p,
+        buf.k,
     )  # fmt: skip
     return status, it + it2, res2
 
@@ -747,8 +750,9 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
             status = _sign.NOT_CONVERGED
     if status != _sign.OK:
         status, _, _, _, _ = sdre_solve(
-            ob.at, ob.ct, obs.w, ob.zn, obs.v, settings.tol, settings.max_iter,
-            settings.res_tol, False, ob.ws, ob.acl, ob.po, ob.kt,
+            FrozenLQ(ob.at, ob.ct, obs.w, ob.zn, obs.v),
+            SolveOptions(settings.tol, settings.max_iter, settings.res_tol), False, ob.ws,
+            ob.acl, ob.po, ob.kt,
         )  # fmt: skip
     ob.solved[0] = status == _sign.OK
     if status != _sign.OK:
@@ -790,9 +794,13 @@ def _lyapunov_certificate(ob):  # type: ignore[no-untyped-def]  # pragma: no cov
 
 
 @nb.njit(nogil=True, error_model="numpy")
-def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The filter's xh' at estimate ``z``, with the reading of the true plant at ``xs``
-    whose derivative is ``dx``: A(z) z + B(z) u + L (y - M_a (A(z) z + B(z) u) - M_x z)."""
+def _observer_rhs(model, obs, ob, z, u, reading, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The filter's xh' at estimate ``z`` of sample ``s``, with the reading
+    ``(dx, xs)`` of the true plant at ``xs`` whose derivative is ``dx``:
+    A(z) z + B(z) u + L (y - M_a (A(z) z + B(z) u) - M_x z). ``model`` is the pair
+    (kernel addresses, parameter values)."""
+    kern, pp = model
+    dx, xs = reading
     n = z.shape[0]
     m = u.shape[0]
     p = obs.ma.shape[0]
@@ -817,16 +825,17 @@ def _observer_rhs(kern, pp, obs, ob, z, u, dx, xs, s, out):  # type: ignore[no-u
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _observer_sample(kern, pp, obs, ob, u, s, sub, h, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The filter over sample ``s``: ``sub`` RK4 steps of h, in the same stages as the
-    plant's (:func:`_plant_stage_recorded`), each stage's reading from the plant's state
-    and derivative at that stage; the input is clip(u, u_lo, u_hi). Writes the estimate
-    after each step into ``out.xhat``."""
+def _observer_sample(kern, pp, obs, ob, u, s, settings, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The filter over sample ``s``: ``settings.substeps`` RK4 steps of ``settings.h``,
+    in the same stages as the plant's (:func:`_plant_stage_recorded`), each stage's
+    reading from the plant's state and derivative at that stage; the input is
+    clip(u, u_lo, u_hi). Writes the estimate after each step into ``out.xhat``."""
     n = ob.xh.shape[0]
     uf = ob.uf
     for k in range(uf.shape[0]):
         uf[k] = min(max(u[k], obs.u_lo[k]), obs.u_hi[k])
     xh = ob.xh
+    sub, h = settings.substeps, settings.h
     for jj in range(sub):
         j = s * sub + jj
         _observer_step((kern, pp, obs, ob, uf, s, 4 * jj), j * h, h, xh, ob.rk)

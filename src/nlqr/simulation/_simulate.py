@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from ..controllers import Controller, LQRController, PassiveController, SDREController
-from ..controllers.kernels import sdre_solve, sdre_solve_sampled
+from ..controllers.kernels import FrozenLQ, SolveOptions, sdre_solve, sdre_solve_sampled
 from ..controllers.limits import no_limits
 from ..exceptions import InputError, NLQRWarning, RiccatiError, SimulationError
 from ..integrate import RK4_WORK_ROWS, rk4_stepper
@@ -409,18 +409,14 @@ def _frozen_riccati(
     a, b, q, r = (np.ascontiguousarray(v, dtype=float) for v in (A, B, Q, R))
     nm = np.zeros((n, m)) if N is None else np.ascontiguousarray(N, dtype=float)
     p, k = np.zeros((n, n)), np.zeros((m, n))
+    lq = FrozenLQ(a, b, q, nm, r)
+    opts = SolveOptions(DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL)
     if period is None:
         ws, acl = sign.make_workspace(n, m), np.empty((n, n))
-        status = sdre_solve(
-            a, b, q, nm, r, DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL, False, ws, acl,
-            p, k,
-        )[0]  # fmt: skip
+        status = sdre_solve(lq, opts, False, ws, acl, p, k)[0]
     else:
         dws = dare.make_dare_workspace(n, m)
-        status = sdre_solve_sampled(
-            a, b, q, nm, r, float(period), DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL,
-            False, dws, p, k,
-        )[0]  # fmt: skip
+        status = sdre_solve_sampled(lq, float(period), opts, False, dws, p, k)[0]
     return p if status == sign.OK else None
 
 
