@@ -793,7 +793,7 @@ def _lyapunov_certificate(ob):  # type: ignore[no-untyped-def]  # pragma: no cov
     return _dense.cholesky(pp, ob.sq) and _dense.cholesky(m, ob.sq)
 
 
-@nb.njit(nogil=True, error_model="numpy")
+@nb.njit(nogil=True, error_model="numpy", inline="always")
 def _observer_rhs(model, obs, ob, z, u, reading, s, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The filter's xh' at estimate ``z`` of sample ``s``, with the reading
     ``(dx, xs)`` of the true plant at ``xs`` whose derivative is ``dx``:
