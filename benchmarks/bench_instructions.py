@@ -28,7 +28,9 @@ The harness's controls are compared with the library's (warm, the loop's own sta
 ``--models`` adds the other benchmark models, each over 2,000 of its own library samples
 (warm), to show how the count grows with the number of states n: the realistic car with
 its filter (``nlqr codegen suspension``, n = 6, m = 1, p = 3; each count is one sample's
-step and filter, the readings recorded from a loop of the same C code), the cart-pole of
+step and filter, the readings recorded from a loop of the same C code; ``suspension_held``
+with the readings held over the sample, one row a sample, as an ECU reads them), the
+cart-pole of
 ``examples/cart_pole.py`` (n = 4, m = 1; 200 Hz, 10 s from 0.5 rad) and a chain of six
 masses with cubic springs, forced at both ends (n = 12, m = 2; 200 Hz, 10 s from a
 displaced chain; above KRONECKER_MAX_N = 7, so Newton-Kleinman steps with sign-function
@@ -41,6 +43,7 @@ Run:  python benchmarks/bench_instructions.py [--worst-case] [--models all] [--j
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import importlib.util
 import json
@@ -122,7 +125,7 @@ FILTER_HARNESS = r"""/* callgrind harness with the filter: READINGS SAMPLES WARM
 
 #include "@PREFIX@.h"
 
-#define Y_ (4 * @UPPER@_SUBSTEPS * @UPPER@_P)
+#define Y_ (@UPPER@_READINGS * @UPPER@_P)
 
 int main(int argc, char **argv)
 {
@@ -285,14 +288,17 @@ def chain_scenario() -> tuple[object, np.ndarray, np.ndarray]:
     return _samples(plant, cost, "chain12", t_final=10.0, control_rate=200.0, x0=x0)
 
 
-def suspension_scenario() -> tuple[object, np.ndarray, np.ndarray]:
+def suspension_scenario(readings: str = "stages") -> tuple[object, np.ndarray, np.ndarray]:
     """The realistic car with its filter (``nlqr codegen suspension``: SDW with road
     holding, the limited actuator, the SDRE filter on a body and a wheel accelerometer
     and a deflection sensor) over the 5.5 cm bump, 1 kHz, 2 s. The readings come from a
     loop of the C code itself (the plant integrated as the compiled loop does, the noise
-    the library's run draws); the controls are compared with the library's run."""
+    the library's run draws); the controls are compared with the library's run. With
+    ``readings="held"`` the filter reads the sensors once a sample, at its start, as an
+    ECU does (``Observer(readings="held")``), and takes that one row."""
     design = output_feedback_design(feedback="observer", seed=3)
-    car, cost, observer = design.car, design.cost, design.observer
+    car, cost = design.car, design.cost
+    observer = dataclasses.replace(design.observer, readings=readings)
     rate, substeps, t_final = design.control_rate, design.substeps, 2.0
     road = car.road_input(nlqr.Bump(a=0.055))
     code = generate_c(cost, name="suspension", observer=observer, control_rate=rate,
@@ -313,13 +319,16 @@ def suspension_scenario() -> tuple[object, np.ndarray, np.ndarray]:
                 x, ys[s, 4 * jj : 4 * jj + 4] = rk4_readings(
                     kp, observer, x, u, j * h, h, wh[2 * j : 2 * j + 3], noise[s]
                 )
-            step.observe(u, ys[s])
+            step.observe(u, ys[s, :1] if readings == "held" else ys[s])
+    if readings == "held":  # the sample instant's reading: stage 0 of the first step
+        ys = ys[:, :1]
     return code, ys.reshape(samples, -1), np.ascontiguousarray(ref.u[::substeps][:samples])
 
 
 SCENARIOS = {
     "quarter_car": scenario,
     "suspension": suspension_scenario,
+    "suspension_held": functools.partial(suspension_scenario, readings="held"),
     "cart_pole": cart_pole_scenario,
     "chain12": chain_scenario,
 }
