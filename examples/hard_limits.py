@@ -4,8 +4,9 @@ optimum, over the 11 cm bump (issue 27's study).
 Run ``python examples/hard_limits.py [OUT_DIR]``: it writes ``hard_limits.csv``,
 ``hard_limits.md`` (the table) and ``hard_limits.png`` (rattlespace with its bound, body
 acceleration, tyre load and force of the unconstrained SDW, the constrained SDRE with and
-without preview, the constrained NMPC and the constrained optimum). About three minutes,
-most of it IPOPT (the constrained NMPC solves a 150-sample horizon at every sample).
+without preview, the constrained NMPC with and without preview and the constrained
+optimum). About six minutes, most of it IPOPT (each constrained NMPC solves a 150-sample
+horizon at every sample).
 """
 
 from __future__ import annotations
@@ -101,27 +102,32 @@ def main(out_dir: Path, *, nmpc_horizon: int = 150) -> pd.DataFrame:
                               settings, objective="peak", output="body_acceleration")  # fmt: skip
     replay = nlqr.simulate(CAR, opt.controller(), BUMP, t_final=0.3, engine="python",
                            cost=cost)  # fmt: skip
-    nmpc, nmpc_time = _constrained_nmpc(cost, runs["SDW + layer, 200 ms preview"][0],
-                                        nmpc_horizon)  # fmt: skip
+    layered = runs["SDW + layer, 200 ms preview"][0]
+    nmpc, nmpc_time = _constrained_nmpc(cost, layered, nmpc_horizon, "preview")
+    held, held_time = _constrained_nmpc(cost, layered, nmpc_horizon, "held")
     rows = [_row(name, res, b) for name, (res, b) in runs.items()]
     rows.append(_row(f"constrained NMPC, {nmpc_horizon} ms preview (IPOPT)", nmpc, travel))
     rows[-1]["step p50 (us)"] = 1e6 * nmpc_time
+    rows.append(_row(f"constrained NMPC, no preview, {nmpc_horizon} ms horizon (IPOPT)", held,
+                     travel))  # fmt: skip
+    rows[-1]["step p50 (us)"] = 1e6 * held_time
     rows.append(_row("constrained optimum (least peak, 0.3 s)", replay, travel))
     table = pd.DataFrame(rows)
     best = opt.value
     table["peak / optimum's"] = table["peak abs body acceleration (m/s^2)"] / best
     table.to_csv(out_dir / "hard_limits.csv", index=False)
     (out_dir / "hard_limits.md").write_text(table.to_markdown(index=False, floatfmt=".3g"))
-    _figure(runs, nmpc, replay, out_dir / "hard_limits.png")
+    _figure(runs, {"preview": nmpc, "no preview": held}, replay, out_dir / "hard_limits.png")
     return table
 
 
 def _constrained_nmpc(
-    cost: nlqr.SymbolicCost, layered: nlqr.SimulationResult, horizon: int
+    cost: nlqr.SymbolicCost, layered: nlqr.SimulationResult, horizon: int, variant: str
 ) -> tuple[nlqr.SimulationResult, float]:
-    """The audit's NMPC with the cost's bounds as path constraints, ``horizon`` samples
-    of preview
-    (CasADi + IPOPT at every sample), replayed through simulate; and its step p50 (s)."""
+    """The audit's NMPC with the cost's bounds as path constraints over a horizon of
+    ``horizon`` samples (CasADi + IPOPT at every sample), replayed through simulate; and
+    its step p50 (s). ``variant``: ``"preview"``, the road known over the horizon;
+    ``"held"``, no preview: the road's current height and rate held over it."""
     from nlqr.experiments.audit import run_nmpc
     from nlqr.model.casadi import casadi_model
     from nlqr.studies.audit import HeldInputs, HoldGrid, origin_P
@@ -129,7 +135,7 @@ def _constrained_nmpc(
     grid = HoldGrid(1000.0, 10, int(round(T_FINAL * 1000.0)))
     passive = nlqr.simulate(CAR, nlqr.PassiveController(1), BUMP, t_final=T_FINAL, cost=cost)
     scales = (np.maximum(np.max(np.abs(passive.x), axis=0), 1e-9), np.array([CAR.f_max]))
-    run = run_nmpc(casadi_model(cost), grid, CAR.road_input(BUMP), variant="preview",
+    run = run_nmpc(casadi_model(cost), grid, CAR.road_input(BUMP), variant=variant,
                    horizon=horizon, terminal_P=origin_P(cost), scales=scales,
                    J_scale=layered.J * horizon / grid.intervals, bounded=True)  # fmt: skip
     replay = nlqr.simulate(CAR, HeldInputs(run.u, 1000.0), BUMP, t_final=T_FINAL,
@@ -177,27 +183,31 @@ def iso_rows(out_dir: Path, duration: float = 6.0) -> pd.DataFrame:
 
 
 def _figure(
-    runs: dict, nmpc: nlqr.SimulationResult, optimum: nlqr.SimulationResult, path: Path
+    runs: dict,
+    nmpc: dict[str, nlqr.SimulationResult],
+    optimum: nlqr.SimulationResult,
+    path: Path,
 ) -> None:
     shown = {
         "SDW (unconstrained)": runs["SDW"][0],
         "constrained SDRE, no preview": runs["SDW + layer"][0],
         "constrained SDRE, 200 ms preview": runs["SDW + layer, 200 ms preview"][0],
-        "constrained NMPC": nmpc,
+        "constrained NMPC, preview": nmpc["preview"],
+        "constrained NMPC, no preview": nmpc["no preview"],
         "constrained optimum": optimum,
     }
-    styles = ["-", "--", "-", "-.", ":"]
-    widths = [1.0, 1.4, 1.8, 1.4, 2.2]
+    styles = ["-", "--", "-", "-.", (0, (3, 1, 1, 1, 1, 1)), ":"]
+    widths = [1.0, 1.4, 1.8, 1.4, 1.4, 2.2]
     fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
     static = CAR.static_tyre_load
     for (label, res), ls, lw in zip(shown.items(), styles, widths, strict=True):
         keep = res.t <= 0.6
         t = res.t[keep]
         o = {k: v[keep] for k, v in res.outputs.items()}
-        axes[0].plot(t, 1e3 * o["rattlespace"], ls, lw=lw, label=label)
-        axes[1].plot(t, o["body_acceleration"], ls, lw=lw, label=label)
-        axes[2].plot(t, K2 * o["tyre_deflection"] / static, ls, lw=lw, label=label)
-        axes[3].plot(t, o["actuator_force"], ls, lw=lw, label=label)
+        axes[0].plot(t, 1e3 * o["rattlespace"], ls=ls, lw=lw, label=label)
+        axes[1].plot(t, o["body_acceleration"], ls=ls, lw=lw, label=label)
+        axes[2].plot(t, K2 * o["tyre_deflection"] / static, ls=ls, lw=lw, label=label)
+        axes[3].plot(t, o["actuator_force"], ls=ls, lw=lw, label=label)
     for y in (-55.0, 55.0):
         axes[0].axhline(
             y, color="k", lw=0.8, ls="-.", label="travel bound +-55 mm" if y > 0 else None

@@ -31,7 +31,7 @@ from nlqr.experiments.audit import (
 )
 from nlqr.experiments.audit._config import make_cost
 from nlqr.experiments.audit._hjb import hjb_table, scalar_pointwise_error
-from nlqr.experiments.audit._nmpc import NMPC_VARIANTS, run_nmpc
+from nlqr.experiments.audit._nmpc import NMPC_VARIANTS, _predicted_road, run_nmpc
 from nlqr.model import SymbolicCost, SymbolicPlant
 from nlqr.model._casadi import casadi_model
 from nlqr.roads import Bump
@@ -228,6 +228,18 @@ def test_nmpc_is_no_better_than_the_optimum() -> None:
         assert run.J >= opt.J * (1 - 1e-9)
         Js[variant] = run.J
     assert Js["preview"] < Js["state"]
+
+
+def test_held_nmpc_holds_every_disturbance() -> None:
+    """Without preview the NMPC's horizon sees each disturbance's current value at every
+    stage: the layout of a constant two-signal road (height and rate) sampled by
+    stage_samples itself, not the first signal copied into every row."""
+    horizon, w_now = 7, np.array([0.03, -0.4])
+    grid = HoldGrid(1000.0, 1, 50)
+    preview = stage_samples(lambda t: np.tile(w_now, (len(t), 1)) * 0.0, grid, 2)
+    held = _predicted_road("held", 5, preview, w_now, horizon)
+    constant = stage_samples(lambda t: np.tile(w_now, (len(t), 1)), HoldGrid(1000.0, 1, horizon), 2)
+    np.testing.assert_array_equal(held, constant)
 
 
 def test_min_peak_respects_its_bounds() -> None:

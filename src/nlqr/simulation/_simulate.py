@@ -402,9 +402,10 @@ def _frozen_riccati(
     cold solve: sign method, residual check and Hurwitz certificate; for a sampled
     design, Van Loan and the DARE by doubling), or None where it has no answer (the
     caller then asks :func:`~nlqr.solve_care` / :func:`~nlqr.solve_dare`, with their
-    balanced fallbacks). The SDRE step is compiled for every run already; the public
-    solvers' forward-error bound would be one more compile, of about 25 s, on a fresh
-    machine's first run, for a P that the bound does not change."""
+    balanced fallbacks). Its callees are compiled for every run already, so a fresh
+    machine's first run compiles only the step itself here (about 4 s), where the
+    public solvers compiled their forward-error bound (about 25 s) for a P that the
+    bound does not change."""
     n, m = B.shape
     a, b, q, r = (np.ascontiguousarray(v, dtype=float) for v in (A, B, Q, R))
     nm = np.zeros((n, m)) if N is None else np.ascontiguousarray(N, dtype=float)

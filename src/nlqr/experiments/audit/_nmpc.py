@@ -8,7 +8,8 @@ plant is still simulated with the audit's substeps). Three variants differ in wh
 assume about the road over the horizon:
 
 * ``"state"``: nothing (the road is predicted at zero);
-* ``"held"``: the current road height, held;
+* ``"held"``: the current disturbance (the road's height; for a plant that reads the road
+  as height and rate, both), held;
 * ``"preview"``: the true road ahead (perfect preview).
 """
 
@@ -56,12 +57,18 @@ class NmpcRun(NamedTuple):
 
 
 def _predicted_road(
-    variant: NmpcVariant, k: int, preview: np.ndarray, height_now: float, horizon: int
+    variant: NmpcVariant, k: int, preview: np.ndarray, w_now: np.ndarray, horizon: int
 ) -> np.ndarray:
+    """The disturbance the horizon problem assumes, laid out as ``preview`` (rows: the
+    q disturbances at each RK4 stage of an interval, one column an interval); ``w_now``
+    (q,) is the disturbance at the sample."""
     if variant == "state":
         return np.zeros((preview.shape[0], horizon))
     if variant == "held":
-        return np.full((preview.shape[0], horizon), height_now)
+        # every stage of every interval: the current value of each disturbance (before
+        # 2026-12-22 the first one's value filled every row, wrong where q > 1)
+        column = np.tile(w_now, preview.shape[0] // w_now.size)
+        return np.repeat(column[:, None], horizon, axis=1)
     return preview[:, k : k + horizon]
 
 
@@ -138,7 +145,7 @@ def run_nmpc(
         ubx = np.full(n_var, np.inf)
         lbx[:n] = ubx[:n] = x / x_scale
         v[:n] = x / x_scale
-        w_pred = _predicted_road(variant, k, preview, float(w_true[0, k]), horizon)
+        w_pred = _predicted_road(variant, k, preview, w_true[:q, k], horizon)
         start = time.perf_counter()
         sol = solver(x0=v, lam_x0=lam_x, lam_g0=lam_g, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
                      p=ca.DM(w_pred).reshape((-1, 1)))  # fmt: skip
