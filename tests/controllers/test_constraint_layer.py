@@ -34,27 +34,29 @@ def _cart() -> tuple[SymbolicPlant, SymbolicCost]:
     return plant, cost
 
 
-def _linear_rollout(A, B, x, u0, K, h, steps):  # type: ignore[no-untyped-def]
+def _linear_rollout(A, B, x, u0, K, h0, h, steps):  # type: ignore[no-untyped-def]
     """Every RK4 stage state of the layer's rollout on x' = Ax + Bu, written out here
-    independently: u0 held for one step, then u = -K x held over each step."""
+    independently: u0 held for one step of h0 (the sample), then u = -K x held over
+    each of ``steps`` steps of h."""
     stages = []
     u = np.atleast_1d(u0).astype(float)
     for k in range(steps + 1):
         if k > 0:
             u = -K @ x
+        hk = h0 if k == 0 else h
 
         def f(z, u=u):  # type: ignore[no-untyped-def]
             return A @ z + B @ u
 
         k1 = f(x)
-        s2 = x + 0.5 * h * k1
+        s2 = x + 0.5 * hk * k1
         k2 = f(s2)
-        s3 = x + 0.5 * h * k2
+        s3 = x + 0.5 * hk * k2
         k3 = f(s3)
-        s4 = x + h * k3
+        s4 = x + hk * k3
         k4 = f(s4)
         stages += [x.copy(), s2, s3, s4]
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = x + hk / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     stages.append(x)
     return np.array(stages)
 
@@ -74,7 +76,7 @@ def test_layer_input_is_the_closed_form_root_on_a_linear_plant() -> None:
     for speed in np.linspace(0.1, 5.0, 50):  # the fastest approach the backup can stop
         x = np.array([0.9, speed])
         u_b = -lim.backup[0] @ x
-        z = [_linear_rollout(A, B, x, v, lim.backup[0], lim.h, lim.horizon)[:, 0]
+        z = [_linear_rollout(A, B, x, v, lim.backup[0], lim.period, lim.h, lim.horizon)[:, 0]
              for v in (u_nom, u_b)]  # fmt: skip
         if z[0].max() > 1.0 >= z[1].max():  # the nominal crosses, the backup does not
             break
@@ -107,10 +109,12 @@ def test_safe_input_is_kept() -> None:
 def test_bound_holds_at_every_stage_from_feasible_states(seed: int) -> None:
     """From random states whose backup rollout keeps the bound (the feasible set), the
     position stays inside (-1, 1) at every RK4 stage of the run, with an actuator
-    limit, while the unconstrained SDRE crosses it from some of them."""
+    limit, while the unconstrained SDRE crosses it from some of them. The setting of the
+    layer's guarantee: the rollout steps as the run does (``step=None``, the sample
+    period, with a run of one RK4 step a sample) and no margin."""
     plant, cost = _cart()
     cost = cost.with_bounds({"position": (-1.0, 1.0), "push": (-3.0, 3.0)})
-    layer = ConstraintLayer(horizon=2.0, margin=0.0)
+    layer = ConstraintLayer(horizon=2.0, margin=0.0, step=None)
     kp = plant.kernel_plant()
     lim = layer.plan(kp, cost, 1.0 / RATE).records
     kern = for_run(addresses_for(kp, cost))

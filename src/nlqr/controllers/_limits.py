@@ -69,8 +69,9 @@ class ConstraintLayer:
     Parameters
     ----------
     horizon : float
-        The rollout's length, s (> 0; default 0.15 s: the quarter car's travel peaks
-        within 0.1 s of a bump's start).
+        The rollout's length, s (> 0; default 0.1 s: the quarter car's travel peaks
+        within 0.1 s of a bump's start, and on the realistic car's 11 cm bump 0.08 s
+        lets the bound go; docs/bounds.md).
     priority : tuple of str, optional
         The bound names, most important first: where not all can be kept, the last is
         given up first. Default: the order of the cost's bounds. Bounds on an input are
@@ -87,11 +88,17 @@ class ConstraintLayer:
         held (default 1).
     step : float, optional
         The rollout's RK4 step after the first sample, s, with the backup input held
-        over each (default: the sample period).
+        over each (default 0.002 s, whatever the sample rate; None: the sample period).
+        The rollout's cost is proportional to horizon / step. With ``step=None`` and a
+        run of one RK4 step a sample (``simulate(..., substeps=1)``) the rollout steps
+        as the run does: the setting in which the layer's guarantee is exact
+        (:mod:`nlqr.controllers._limit_kernel`).
     margin : float
-        The rollout keeps each bound tightened by this fraction of it (default 0.01):
+        The rollout keeps each bound tightened by this fraction of it (default 0.02):
         room for what the rollout's step does not see (the plant's run takes finer
-        steps).
+        steps, with the disturbance between samples). On the realistic quarter car, a
+        2 ms step with a 2 % margin keeps the travel bound where a 1 ms step with 1 %
+        did, at two thirds of the cost (docs/bounds.md).
     disturbance : {"held", "extrapolated"}
         Without a road preview, the disturbance the rollout assumes: the current one,
         held (default), or its last rate of change, extrapolated (which sees a bump
@@ -110,12 +117,12 @@ class ConstraintLayer:
         For a value out of range, naming it.
     """
 
-    horizon: float = 0.15
+    horizon: float = 0.1
     priority: tuple[str, ...] | None = None
     backup_weight: float = 100.0
     substeps: int = 1
-    step: float | None = None
-    margin: float = 0.01
+    step: float | None = 0.002
+    margin: float = 0.02
     disturbance: Literal["held", "extrapolated"] = "held"
     iterations: int = 30
     tol: float = 1e-9
@@ -132,7 +139,8 @@ class ConstraintLayer:
             and math.isfinite(self.step) and 0 < self.step <= self.horizon
         ):  # fmt: skip
             raise InputError(
-                f"step: expected None or a time in (0, horizon] s, found {self.step!r}"
+                f"step: expected None or a time in (0, horizon = {self.horizon:g}] s, "
+                f"found {self.step!r}"
             )
         if self.disturbance not in ("held", "extrapolated"):
             raise InputError(
