@@ -64,7 +64,9 @@ def main() -> None:
     import nlqr
 
     car = nlqr.QuarterCar()
-    nlqr.simulate(car, nlqr.SDREController(car, nlqr.sdw_cost(car)), nlqr.Bump(a=0.055))
+    nlqr.simulate(
+        car, nlqr.SDREController(car, nlqr.sdw_cost(car)), nlqr.Bump(a=0.055), t_final=2.0
+    )
     total = time.perf_counter() - start
     locked, opened = 0.0, 0.0
     for stamp, ev in llvm.buffer:
