@@ -19,11 +19,13 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
+from ..riccati.kernels import DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL, DEFAULT_TOL
 from ..riccati.kernels import dare as _dare
 from ..riccati.kernels import dense as _dense
 from ..riccati.kernels import sign as _sign
 
 __all__ = [
+    "DEFAULT_SOLVE",
     "FrozenLQ",
     "PreviewWindow",
     "PreviewWorkspace",
@@ -57,6 +59,10 @@ class SolveOptions(NamedTuple):
     tol: float
     max_iter: int
     res_tol: float
+
+
+DEFAULT_SOLVE = SolveOptions(DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL)
+"""The stops of :func:`nlqr.solve_care`'s defaults, which every SDRE solve uses."""
 
 
 class PreviewWindow(NamedTuple):

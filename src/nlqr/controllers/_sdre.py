@@ -12,18 +12,15 @@ from ..exceptions import InputError, RiccatiError
 from ..model import KernelCost, QuadraticCost, SDCPlant
 from ..model.abi import addresses_for, for_run
 from ..riccati import solve_care
+from ..riccati.kernels import dare as _dare
 from ..riccati.kernels import (
-    DEFAULT_MAX_ITER,
-    DEFAULT_RESIDUAL_TOL,
-    DEFAULT_TOL,
     input_fault_message,
 )
-from ..riccati.kernels import dare as _dare
 from ..riccati.kernels import sign as _sign
 from ._base import Controller
 from ._kernel import (
+    DEFAULT_SOLVE,
     FrozenLQ,
-    SolveOptions,
     empty_history,
     extrapolate_guess,
     sdre_solve,
@@ -254,7 +251,6 @@ class SDREController(Controller):
         k, acl = np.zeros((m, n)), np.zeros((n, n))
         a, b, q, nm, r = (np.ascontiguousarray(v, dtype=np.float64) for v in (A, B, Q, N, R))
         lq = FrozenLQ(a, b, q, nm, r)
-        opts = SolveOptions(DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL)
         if self._dws is not None:
             if self.control_rate is None:
                 raise InputError(
@@ -262,10 +258,10 @@ class SDREController(Controller):
                     "pass it here or run the controller with nlqr.simulate"
                 )
             status, detail, it, res, used = sdre_solve_sampled(
-                lq, 1.0 / self.control_rate, opts, warm, self._dws, p, k
+                lq, 1.0 / self.control_rate, DEFAULT_SOLVE, warm, self._dws, p, k
             )
         else:
-            status, detail, it, res, used = sdre_solve(lq, opts, warm, ws, acl, p, k)
+            status, detail, it, res, used = sdre_solve(lq, DEFAULT_SOLVE, warm, ws, acl, p, k)
         if status == _sign.INVALID_INPUT:
             raise InputError(input_fault_message(detail, {"A": a, "B": b, "Q": q, "R": r, "N": nm}))
         if status != _sign.OK:

@@ -10,6 +10,7 @@ disturbance the controller knows, :class:`PreviewWindow`).
 """
 
 from ._kernel import (
+    DEFAULT_SOLVE,
     WARM_CHORD_STEPS,
     WARM_NEWTON_STEPS,
     WARM_TARGET,
@@ -26,6 +27,7 @@ from ._kernel import (
 from ._limit_kernel import LimitRecords, limit_input, stage_extremes
 
 __all__ = [
+    "DEFAULT_SOLVE",
     "FrozenLQ",
     "LimitRecords",
     "PreviewWindow",

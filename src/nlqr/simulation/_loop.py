@@ -165,8 +165,8 @@ class LoopSettings(NamedTuple):
     :class:`ControlMode`), ``design`` (a :class:`Design`; the sampled designs discretize
     over the hold of ``substeps * h`` s), ``warm`` (warm start), ``timed`` (record step
     times), ``preview`` (the road feed-forward is on), ``preview_steps`` (samples of road
-    preview; 0: the current road, held), and the solver's ``tol``, ``max_iter`` and
-    ``res_tol``."""
+    preview; 0: the current road, held), and the SDRE solve's stops ``solve`` (a
+    :class:`~nlqr.controllers.kernels.SolveOptions`)."""
 
     h: float
     substeps: int
@@ -176,9 +176,7 @@ class LoopSettings(NamedTuple):
     timed: bool
     preview: bool
     preview_steps: int
-    tol: float
-    max_iter: int
-    res_tol: float
+    solve: SolveOptions
 
 
 class LoopBuffers(NamedTuple):
@@ -476,7 +474,6 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
     x, u = buf.x, buf.u
     pp, cp = problem.pp, problem.cp
     lq = FrozenLQ(buf.a, buf.b, buf.q, buf.nm, buf.r)  # each sample's, written in place
-    opts = SolveOptions(settings.tol, settings.max_iter, settings.res_tol)
     sdre = settings.control == ControlMode.SDRE
     sampled = settings.design != Design.CONTINUOUS
     midpoint = settings.design == Design.SAMPLED_MIDPOINT
@@ -517,11 +514,11 @@ def closed_loop(kern, problem, settings, buf, out, obs, ob, lim):  # type: ignor
                 averaged = _hold_average(kern, problem, settings, buf, xc, s, buf.k_last)
             if sampled:
                 status, detail, it, res, used = sdre_solve_sampled(
-                    lq, sub * h, opts, warm, buf.dws, buf.p, buf.k
+                    lq, sub * h, settings.solve, warm, buf.dws, buf.p, buf.k
                 )
             else:
                 status, detail, it, res, used = sdre_solve(
-                    lq, opts, warm, buf.ws, buf.acl, buf.p, buf.k
+                    lq, settings.solve, warm, buf.ws, buf.acl, buf.p, buf.k
                 )
             if status == _sign.INVALID_INPUT:
                 return LoopStop.INPUT_FAULT, s, detail
@@ -649,8 +646,7 @@ def _refreeze(kern, problem, settings, buf, x, s, it, res):  # type: ignore[no-u
         return _sign.NOT_CONVERGED, it, res
     status, _, it2, res2, _ = sdre_solve_sampled(
         FrozenLQ(buf.a, buf.b, buf.q, buf.nm, buf.r), settings.substeps * settings.h,
-        SolveOptions(settings.tol, settings.max_iter, settings.res_tol), True, buf.dws, buf.p,
-        buf.k,
+        settings.solve, True, buf.dws, buf.p, buf.k,
     )  # fmt: skip
     return status, it + it2, res2
 
@@ -738,21 +734,21 @@ def _observer_gain(obs, ob, a, settings):  # type: ignore[no-untyped-def]  # pra
     if settings.warm and ob.solved[0]:
         if ob.chord.lu.shape[0] > 0:
             status, _, _ = _sign.care_chord_into(
-                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, CHORD_TARGET, settings.res_tol,
+                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, CHORD_TARGET, settings.solve.res_tol,
                 CHORD_STEPS, ob.ws, ob.chord, ob.po, ob.kt,
             )  # fmt: skip
         else:
             status, _, _ = _sign.care_newton_into(
-                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, settings.tol, settings.max_iter,
-                settings.res_tol, WARM_NEWTON_STEPS, ob.ws, ob.po, ob.kt,
+                ob.at, ob.ct, obs.w, obs.v, ob.zn, True, settings.solve.tol,
+                settings.solve.max_iter, settings.solve.res_tol, WARM_NEWTON_STEPS, ob.ws, ob.po,
+                ob.kt,
             )  # fmt: skip
         if status == _sign.OK and not _lyapunov_certificate(ob):
             status = _sign.NOT_CONVERGED
     if status != _sign.OK:
         status, _, _, _, _ = sdre_solve(
             FrozenLQ(ob.at, ob.ct, obs.w, ob.zn, obs.v),
-            SolveOptions(settings.tol, settings.max_iter, settings.res_tol), False, ob.ws,
-            ob.acl, ob.po, ob.kt,
+            settings.solve, False, ob.ws, ob.acl, ob.po, ob.kt,
         )  # fmt: skip
     ob.solved[0] = status == _sign.OK
     if status != _sign.OK:

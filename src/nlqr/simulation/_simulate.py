@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from ..controllers import Controller, LQRController, PassiveController, SDREController
-from ..controllers.kernels import FrozenLQ, SolveOptions, sdre_solve, sdre_solve_sampled
+from ..controllers.kernels import DEFAULT_SOLVE, FrozenLQ, sdre_solve, sdre_solve_sampled
 from ..controllers.limits import no_limits
 from ..exceptions import InputError, NLQRWarning, RiccatiError, SimulationError
 from ..integrate import RK4_WORK_ROWS, rk4_stepper
@@ -25,9 +25,6 @@ from ..model import KernelCost, KernelPlant, QuadraticCost, SDCPlant
 from ..model.abi import fault_message
 from ..riccati import discretize_lq, solve_care, solve_dare
 from ..riccati.kernels import (
-    DEFAULT_MAX_ITER,
-    DEFAULT_RESIDUAL_TOL,
-    DEFAULT_TOL,
     dare,
     input_fault_message,
     sign,
@@ -315,9 +312,11 @@ def _integrate(
         return 0.0 if integrand is None else integrand(x, u)
 
     step = rk4_stepper(stage)
-    layered = controller if isinstance(controller, SDREController) else None
-    if layered is not None and layered.constraints is None:
-        layered = None
+    layered = (
+        controller
+        if isinstance(controller, SDREController) and controller.constraints is not None
+        else None
+    )
     work = np.zeros((RK4_WORK_ROWS, x.size))
     x0, x = x, x.copy()
     J = 0.0
@@ -411,13 +410,12 @@ def _frozen_riccati(
     nm = np.zeros((n, m)) if N is None else np.ascontiguousarray(N, dtype=float)
     p, k = np.zeros((n, n)), np.zeros((m, n))
     lq = FrozenLQ(a, b, q, nm, r)
-    opts = SolveOptions(DEFAULT_TOL, DEFAULT_MAX_ITER, DEFAULT_RESIDUAL_TOL)
     if period is None:
         ws, acl = sign.make_workspace(n, m), np.empty((n, n))
-        status = sdre_solve(lq, opts, False, ws, acl, p, k)[0]
+        status = sdre_solve(lq, DEFAULT_SOLVE, False, ws, acl, p, k)[0]
     else:
         dws = dare.make_dare_workspace(n, m)
-        status = sdre_solve_sampled(lq, float(period), opts, False, dws, p, k)[0]
+        status = sdre_solve_sampled(lq, float(period), DEFAULT_SOLVE, False, dws, p, k)[0]
     return p if status == sign.OK else None
 
 
@@ -629,9 +627,7 @@ def _simulate_compiled(
         timed=bool(timed),
         preview=sdre is not None and sdre.preview is not None,
         preview_steps=preview_steps,
-        tol=DEFAULT_TOL,
-        max_iter=DEFAULT_MAX_ITER,
-        res_tol=DEFAULT_RESIDUAL_TOL,
+        solve=DEFAULT_SOLVE,
     )
     layer = None if sdre is None else sdre.constraints
     plan = None if layer is None else layer.plan(kp, cost, period)
